@@ -1,10 +1,12 @@
 /* Threads through the task callbacks: a world of one large surface (shared out by row bands)
  * and several small ones (shared out whole) gives bit-identical results with 0, 1 and 3 extra
- * threads. */
+ * threads; and the sample pool runs every item of a job exactly once, whatever the job's size,
+ * the number of threads and the stealing between them. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <string.h>
 
 #include <cmocka.h>
 
@@ -80,10 +82,50 @@ static void threads_give_bit_identical_results(void** state)
     }
 }
 
+typedef struct item_tally {
+    int32_t runs[200];
+    int32_t workers_seen;
+} item_tally;
+
+static void tally_items(int32_t begin, int32_t end, uint32_t worker, void* context)
+{
+    item_tally* tally = (item_tally*)context;
+    for (int32_t i = begin; i < end; ++i) __atomic_fetch_add(&tally->runs[i], 1, __ATOMIC_RELAXED);
+    __atomic_fetch_or(&tally->workers_seen, 1 << worker, __ATOMIC_RELAXED);
+}
+
+static void pool_runs_every_item_once(void** state)
+{
+    (void)state;
+    const int32_t threads[] = {0, 1, 3, 7};
+    for (size_t t = 0; t < sizeof threads / sizeof threads[0]; ++t) {
+        drape_task_pool* pool = drape_task_pool_create(threads[t]);
+        assert_non_null(pool);
+        drape_world_def def = drape_default_world_def();
+        drape_task_pool_attach(pool, &def);
+        assert_int_equal(def.worker_count, threads[t] + 1);
+        for (int32_t count = 1; count <= 200; count += count < 20 ? 1 : 37) {
+            for (int32_t min_range = 1; min_range <= 8; min_range *= 8) {
+                item_tally tally;
+                memset(&tally, 0, sizeof tally);
+                void* token = def.enqueue_task(tally_items, count, min_range, &tally, def.task_user);
+                assert_non_null(token);
+                def.finish_task(token, def.task_user);
+                for (int32_t i = 0; i < 200; ++i) assert_int_equal(tally.runs[i], i < count ? 1 : 0);
+                assert_true(tally.workers_seen != 0 && tally.workers_seen < (1 << (threads[t] + 1)));
+            }
+        }
+        drape_task_pool_destroy(pool);
+    }
+    assert_null(drape_task_pool_create(-1));
+    assert_null(drape_task_pool_create(64));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(threads_give_bit_identical_results),
+        cmocka_unit_test(pool_runs_every_item_once),
     };
     return cmocka_run_group_tests_name("threads", tests, NULL, NULL);
 }

@@ -11,8 +11,15 @@
 
 
 
-/* Median ns per node-step over runs of a size x size flag-like sheet. */
-static double measure(int32_t size, int full, int runs, drape_task_pool* pool)
+/* A size x size flag-like sheet in its own world, stepped by bench_sheet_run. */
+typedef struct bench_sheet {
+    void* memory;
+    drape_world* world;
+    drape_surface_id id;
+    int32_t size;
+} bench_sheet;
+
+static int bench_sheet_create(bench_sheet* sheet, int32_t size, int full, drape_task_pool* pool)
 {
     drape_world_def wdef = drape_default_world_def();
     if (pool) drape_task_pool_attach(pool, &wdef);
@@ -22,11 +29,11 @@ static double measure(int32_t size, int full, int runs, drape_task_pool* pool)
         wdef.fluid_viscosity = 0.2f;
         wdef.fluid_velocity[2] = 2;
     }
+    sheet->size = size;
+    sheet->world = NULL;
     const size_t bytes = drape_world_memory_size(&wdef);
-    void* memory = NULL;
-    if (posix_memalign(&memory, DRAPE_MEMORY_ALIGNMENT, bytes) != 0) return -1;
-    drape_world* world = NULL;
-    if (drape_world_create(&wdef, memory, bytes, &world) != DRAPE_OK) return -1;
+    if (posix_memalign(&sheet->memory, DRAPE_MEMORY_ALIGNMENT, bytes) != 0) return 0;
+    if (drape_world_create(&wdef, sheet->memory, bytes, &sheet->world) != DRAPE_OK) return 0;
     drape_surface_def def = drape_default_surface_def();
     def.resolution[0] = def.resolution[1] = size;
     def.size[0] = def.size[1] = 0.05f * (drape_real)(size - 1);
@@ -36,33 +43,76 @@ static double measure(int32_t size, int full, int runs, drape_task_pool* pool)
     def.material.metric[0] = def.material.metric[1] = def.material.metric[2] = 200;
     if (!full) def.material.curvature[0] = def.material.curvature[1] = def.material.curvature[2] = 0;
     if (full) def.material.coupling[0] = def.material.coupling[2] = 0.05f;
-    drape_surface_id id;
-    if (drape_surface_create(world, &def, &id) != DRAPE_OK) return -1;
+    if (drape_surface_create(sheet->world, &def, &sheet->id) != DRAPE_OK) return 0;
     drape_pin_def pin = drape_default_pin_def();
-    drape_surface_add_pin(world, id, &pin);
+    drape_surface_add_pin(sheet->world, sheet->id, &pin);
     if (full) {
         drape_force_def force = drape_default_force_def();
         force.node[0] = size / 2;
         force.node[1] = size / 2;
         force.force[2] = 0.01f;
-        drape_surface_add_force(world, id, &force);
+        drape_surface_add_force(sheet->world, sheet->id, &force);
     }
+    return 1;
+}
+
+/* Wall-clock ns per node-step of one run of about 4 million node-steps. */
+static double bench_sheet_run(bench_sheet* sheet)
+{
     const long node_steps_per_run = 4000000L;
-    int steps = (int)(node_steps_per_run / (size * size));
+    const long nodes = (long)sheet->size * sheet->size;
+    int steps = (int)(node_steps_per_run / nodes);
     if (steps < 10) steps = 10;
-    double samples[15];
-    for (int run = 0; run < runs; ++run) {
-        const double start = drape_bench_wall_seconds();
-        for (int i = 0; i < steps; ++i) drape_world_step(world, 0.0002f);
-        samples[run] = (drape_bench_wall_seconds() - start) * 1e9 / ((double)steps * size * size);
+    const double start = drape_bench_wall_seconds();
+    for (int i = 0; i < steps; ++i) drape_world_step(sheet->world, 0.0002f);
+    return (drape_bench_wall_seconds() - start) * 1e9 / ((double)steps * (double)nodes);
+}
+
+static void bench_sheet_destroy(bench_sheet* sheet)
+{
+    if (sheet->world) {
+        drape_surface_info info;
+        if (drape_surface_get_info(sheet->world, sheet->id, &info) == DRAPE_OK && info.rejected_steps != 0)
+            fprintf(stderr, "bench_core: %dx%d needed %d guard retries\n", sheet->size, sheet->size, info.rejected_steps);
+        drape_world_destroy(sheet->world);
     }
-    drape_surface_info info;
-    drape_surface_get_info(world, id, &info);
-    if (info.rejected_steps != 0) fprintf(stderr, "bench_core: %dx%d needed %d guard retries\n", size, size, info.rejected_steps);
-    const double middle = drape_bench_median(samples, runs);
-    drape_world_destroy(world);
-    free(memory);
+    free(sheet->memory);
+}
+
+/* Median ns per node-step over runs of a size x size sheet; -1 if it cannot be made. */
+static double measure(int32_t size, int full, int runs)
+{
+    bench_sheet sheet;
+    double samples[15], middle = -1;
+    if (bench_sheet_create(&sheet, size, full, NULL)) {
+        for (int run = 0; run < runs; ++run) samples[run] = bench_sheet_run(&sheet);
+        middle = drape_bench_median(samples, runs);
+    }
+    bench_sheet_destroy(&sheet);
     return middle;
+}
+
+/* One thread against the calling thread plus the pool's, on two identical 200x200 sheets whose
+ * runs alternate, so that the machine's load changes both alike. Prints the medians and the
+ * median of the runs' ratios. */
+static void measure_threads(drape_task_pool* pool, int32_t workers, int runs)
+{
+    bench_sheet one, many;
+    const int made = bench_sheet_create(&one, 200, 1, NULL) & bench_sheet_create(&many, 200, 1, pool);
+    if (made) {
+        double t1[15], tn[15], ratio[15];
+        for (int run = 0; run < runs; ++run) {
+            t1[run] = bench_sheet_run(&one);
+            tn[run] = bench_sheet_run(&many);
+            ratio[run] = t1[run] / tn[run];
+        }
+        const double speedup = drape_bench_median(ratio, runs);
+        printf("threads at 200x200, full model: 1 thread %.1f ns, %d threads %.1f ns per node-step (wall clock): "
+               "speed-up %.2fx (median of %d alternating pairs)\n",
+               drape_bench_median(t1, runs), (int)workers, drape_bench_median(tn, runs), speedup, runs);
+    }
+    bench_sheet_destroy(&one);
+    bench_sheet_destroy(&many);
 }
 
 int main(void)
@@ -71,14 +121,12 @@ int main(void)
     printf("bench_core: ns per node-step, median of 5 runs (drape_real = %u bytes)\n", drape_real_size());
     printf("%8s %12s %14s %8s\n", "grid", "full model", "metric+gravity", "ratio");
     for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; ++i) {
-        const double full = measure(sizes[i], 1, 5, NULL), lean = measure(sizes[i], 0, 5, NULL);
+        const double full = measure(sizes[i], 1, 5), lean = measure(sizes[i], 0, 5);
         printf("%4dx%-4d %12.1f %14.1f %8.2f\n", sizes[i], sizes[i], full, lean, lean / full);
     }
     drape_task_pool* pool = drape_task_pool_create(1);
     if (pool) {
-        const double one = measure(200, 1, 5, NULL), two = measure(200, 1, 5, pool);
-        printf("threads at 200x200, full model: 1 thread %.1f ns, 2 threads %.1f ns per node-step: speed-up %.2fx\n", one,
-               two, one / two);
+        measure_threads(pool, 2, 9);
         drape_task_pool_destroy(pool);
     }
     return 0;

@@ -1,11 +1,34 @@
 /* A pthread pool for drape's task callbacks: one job at a time, cut into chunks that the
- * workers and the calling thread take in turn; finish waits until every chunk is done. */
+ * workers and the calling thread take in turn; finish waits until every chunk is done.
+ *
+ * A substep's pass over a 200x200 surface lasts about half a millisecond, and waking a sleeping
+ * thread through a condition variable takes tens to hundreds of microseconds on a VM. So a
+ * worker spins a little (SPIN_ROUNDS loads of the job counter, with a pause) before it sleeps,
+ * and finish spins the same way for the last chunk before it waits: between the passes of a
+ * step nobody sleeps. The chunks themselves are handed out under the lock.
+ *
+ * Each worker starts on its own contiguous share of the items, the same share for every job
+ * of the same size: the stress pass and the gather pass of a band then run on the same core,
+ * which keeps the band's data in that core's cache. Handing the bands out first come, first
+ * served moved about half of them between cores each pass, and cost as much as the second
+ * thread gained on a 2-vCPU VM (1.1x to 1.3x at 200x200). */
 #include "task_pool.h"
 
 #include <pthread.h>
 #include <stdlib.h>
 
 #define MAX_THREADS 63
+/* About 20 to 50 microseconds of polling. */
+#define SPIN_ROUNDS 20000
+
+static void spin_pause(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#elif defined(__aarch64__)
+    __asm__ __volatile__("yield");
+#endif
+}
 
 struct drape_task_pool {
     pthread_t threads[MAX_THREADS];
@@ -14,7 +37,11 @@ struct drape_task_pool {
     pthread_cond_t wake, done;
     drape_task_fn* task;
     void* context;
-    int32_t count, next, chunk, unfinished;
+    /* Worker w owns items [next[w], last[w]) of the current job: the same share of a surface's
+     * bands in every pass, so that each band's data stays in one core's cache. A worker that
+     * runs out takes chunks from the back of the largest share left. */
+    int32_t next[MAX_THREADS + 1], last[MAX_THREADS + 1];
+    int32_t chunk, unfinished;
     uint64_t job; /* counts jobs, so that a worker sees each one once */
     int stop;
 };
@@ -24,18 +51,42 @@ typedef struct worker_start {
     uint32_t index;
 } worker_start;
 
+/* The next chunk for worker: the front of its own share, else the back of the largest other
+ * share; 0 when nothing is left. Call with the lock held. */
+static int take_chunk(drape_task_pool* pool, uint32_t worker, int32_t* begin, int32_t* end)
+{
+    const int32_t workers = pool->thread_count + 1;
+    if (pool->next[worker] < pool->last[worker]) {
+        *begin = pool->next[worker];
+        *end = *begin + pool->chunk < pool->last[worker] ? *begin + pool->chunk : pool->last[worker];
+        pool->next[worker] = *end;
+        return 1;
+    }
+    int32_t victim = -1, most = 0;
+    for (int32_t w = 0; w < workers; ++w) {
+        if (pool->last[w] - pool->next[w] > most) {
+            most = pool->last[w] - pool->next[w];
+            victim = w;
+        }
+    }
+    if (victim < 0) return 0;
+    *end = pool->last[victim];
+    *begin = *end - pool->chunk > pool->next[victim] ? *end - pool->chunk : pool->next[victim];
+    pool->last[victim] = *begin;
+    return 1;
+}
+
 /* Takes and runs chunks of the current job until none is left; call with the lock held. */
 static void work_on_job(drape_task_pool* pool, uint32_t worker)
 {
-    while (pool->next < pool->count) {
-        const int32_t begin = pool->next;
-        const int32_t end = begin + pool->chunk < pool->count ? begin + pool->chunk : pool->count;
-        pool->next = end;
+    int32_t begin, end;
+    while (take_chunk(pool, worker, &begin, &end)) {
         pthread_mutex_unlock(&pool->lock);
         pool->task(begin, end, worker, pool->context);
         pthread_mutex_lock(&pool->lock);
-        pool->unfinished -= end - begin;
-        if (pool->unfinished == 0) pthread_cond_broadcast(&pool->done);
+        const int32_t left = pool->unfinished - (end - begin);
+        __atomic_store_n(&pool->unfinished, left, __ATOMIC_RELEASE);
+        if (left == 0) pthread_cond_broadcast(&pool->done);
     }
 }
 
@@ -47,6 +98,10 @@ static void* worker_main(void* argument)
     uint64_t seen = 0;
     pthread_mutex_lock(&pool->lock);
     for (;;) {
+        pthread_mutex_unlock(&pool->lock);
+        for (int round = 0; round < SPIN_ROUNDS && __atomic_load_n(&pool->job, __ATOMIC_ACQUIRE) == seen; ++round)
+            spin_pause();
+        pthread_mutex_lock(&pool->lock);
         while (!pool->stop && pool->job == seen) pthread_cond_wait(&pool->wake, &pool->lock);
         if (pool->stop) break;
         seen = pool->job;
@@ -63,14 +118,16 @@ static void* enqueue(drape_task_fn* task, int32_t count, int32_t min_range, void
     pthread_mutex_lock(&pool->lock);
     pool->task = task;
     pool->context = task_context;
-    pool->count = count;
-    pool->next = 0;
     pool->unfinished = count;
-    /* About four chunks a worker balances uneven bands without much locking. */
     const int32_t workers = pool->thread_count + 1;
+    for (int32_t w = 0; w < workers; ++w) {
+        pool->next[w] = (int32_t)((int64_t)count * w / workers);
+        pool->last[w] = (int32_t)((int64_t)count * (w + 1) / workers);
+    }
+    /* About four chunks a worker balances uneven bands without much locking. */
     int32_t chunk = count / (4 * workers);
     pool->chunk = chunk < min_range ? min_range : (chunk < 1 ? 1 : chunk);
-    pool->job += 1;
+    __atomic_store_n(&pool->job, pool->job + 1, __ATOMIC_RELEASE);
     pthread_cond_broadcast(&pool->wake);
     pthread_mutex_unlock(&pool->lock);
     return pool;
@@ -82,6 +139,12 @@ static void finish(void* token, void* user)
     (void)token;
     pthread_mutex_lock(&pool->lock);
     work_on_job(pool, 0);
+    if (pool->unfinished > 0) {
+        pthread_mutex_unlock(&pool->lock);
+        for (int round = 0; round < SPIN_ROUNDS && __atomic_load_n(&pool->unfinished, __ATOMIC_ACQUIRE) > 0; ++round)
+            spin_pause();
+        pthread_mutex_lock(&pool->lock);
+    }
     while (pool->unfinished > 0) pthread_cond_wait(&pool->done, &pool->lock);
     pthread_mutex_unlock(&pool->lock);
 }
