@@ -6,6 +6,21 @@
 
 #include "surface.h"
 
+/* DRAPE_ALWAYS_INLINE: the kernels' own layers (src/model.c), which must be inlined into each
+ * copy of the kernels. DRAPE_HELPER_INLINE: the helpers below, which must be inlined too (a
+ * call inside the node loop stops its vectorisation): GCC's inlining budget gives up on them
+ * in the AVX2 copy unless told; clang inlines them anyway, and fails to vectorise if told. */
+#if defined(__GNUC__) || defined(__clang__)
+#define DRAPE_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define DRAPE_ALWAYS_INLINE inline
+#endif
+#if defined(__GNUC__) && !defined(__clang__)
+#define DRAPE_HELPER_INLINE __attribute__((always_inline)) inline
+#else
+#define DRAPE_HELPER_INLINE inline
+#endif
+
 /// Threshold of the degenerate-normal rule (see unit_normal).
 #define DEGENERATE_SIN2 ((drape_real)1e-10)
 
@@ -13,12 +28,12 @@ typedef struct geometry {
     drape_real a1[3], a2[3], s11[3], s12[3], s22[3];
 } geometry;
 
-static inline int32_t clamp_index(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
+static DRAPE_HELPER_INLINE int32_t clamp_index(int32_t v, int32_t lo, int32_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 /* The difference operators at node [k, l] with the stencil anchors of the inward convention:
  * p, q for forward differences, c, d for the centres of second differences; the weights w*
  * are 1, or 0 where the zeroed convention drops a stencil that leaves the grid. */
-static inline void differences(const surface* s, const drape_real* const r[3], int32_t k, int32_t l,
+static DRAPE_HELPER_INLINE void differences(const surface* s, const drape_real* const r[3], int32_t k, int32_t l,
                                int32_t p, int32_t q, int32_t c, int32_t d, geometry* g)
 {
     const int32_t m = s->m;
@@ -36,9 +51,9 @@ static inline void differences(const surface* s, const drape_real* const r[3], i
     }
 }
 
-static inline drape_real dot3(const drape_real* a, const drape_real* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static DRAPE_HELPER_INLINE drape_real dot3(const drape_real* a, const drape_real* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-static inline void cross3(const drape_real* a, const drape_real* b, drape_real* out)
+static DRAPE_HELPER_INLINE void cross3(const drape_real* a, const drape_real* b, drape_real* out)
 {
     out[0] = a[1] * b[2] - a[2] * b[1];
     out[1] = a[2] * b[0] - a[0] * b[2];
@@ -47,7 +62,7 @@ static inline void cross3(const drape_real* a, const drape_real* b, drape_real* 
 
 /// sin^2 of the smallest angle between a1 and a2 for which the normal is trusted.
 /// (The same threshold bounds |a1 x a2|^2 against its rest value rest_area2 = G0_11 G0_22.)
-static inline int unit_normal(const geometry* g, drape_real rest_area2, drape_real* normal, drape_real* inv_length)
+static DRAPE_HELPER_INLINE int unit_normal(const geometry* g, drape_real rest_area2, drape_real* normal, drape_real* inv_length)
 {
     drape_real c[3];
     cross3(g->a1, g->a2, c);

@@ -299,7 +299,9 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
         return DRAPE_OK;
     }
     const uint32_t effects = s->effects_own | drape_world_environment_effects(world);
-    const uint32_t flags = drape_model_flags_for(effects);
+    /* The wide kernels pay off from rows of 16 nodes on; shorter rows run mostly in the scalar
+     * border code and the vector remainder, where they measured slower (8x8: 0.93x). */
+    const uint32_t flags = drape_model_flags_for(effects) | (s->m >= 16 ? world->model_flags : 0u);
     if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count);
     /* "auto" follows the explicit limit, which the semi-implicit scheme does not have. */
     int32_t substeps = s->substeps != DRAPE_SUBSTEPS_AUTO ? s->substeps

@@ -11,6 +11,7 @@
  * shared out among threads. */
 #include "model.h"
 
+#include "cpu_features.h"
 #include "geometry.h"
 
 #include <string.h>
@@ -18,12 +19,6 @@
 /* The node kernel: stress (and normal) of node [k, l]; returns its energy A W when MODEL_ENERGY
  * is set, else 0, and counts a degenerate normal. Written without data-dependent branches, so
  * that the interior loop of a row vectorises. */
-#if defined(__GNUC__) || defined(__clang__)
-#define DRAPE_ALWAYS_INLINE __attribute__((always_inline)) inline
-#else
-#define DRAPE_ALWAYS_INLINE inline
-#endif
-
 static DRAPE_ALWAYS_INLINE drape_real stress_node(surface* s, const drape_real* const r[3], int32_t k, int32_t l, int32_t p,
                                      int32_t q, int32_t c, int32_t d, uint32_t flags, int32_t* degenerate)
 {
@@ -130,10 +125,10 @@ static DRAPE_ALWAYS_INLINE double stress_rows(surface* s, int32_t row_begin, int
     return energy;
 }
 
-double drape_model_stress_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, int32_t* degenerate,
-                               drape_real* scratch)
+/* One specialised copy per flag set, so the node kernel carries no run-time branch on them. */
+static DRAPE_ALWAYS_INLINE double stress_rows_for_flags(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags,
+                                                        int32_t* degenerate, drape_real* scratch)
 {
-    /* One specialised copy per flag set, so the node kernel carries no run-time branch on them. */
     switch (flags & 7u) {
     case 0: return stress_rows(s, row_begin, row_end, 0, degenerate, scratch);
     case 1: return stress_rows(s, row_begin, row_end, 1, degenerate, scratch);
@@ -146,12 +141,12 @@ double drape_model_stress_rows(surface* s, int32_t row_begin, int32_t row_end, u
     }
 }
 
-static inline void add_scaled(drape_real* restrict out, const drape_real* restrict in, drape_real scale, int32_t count)
+static DRAPE_ALWAYS_INLINE void add_scaled(drape_real* restrict out, const drape_real* restrict in, drape_real scale, int32_t count)
 {
     for (int32_t k = 0; k < count; ++k) out[k] += scale * in[k];
 }
 
-void drape_model_gather_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
+static DRAPE_ALWAYS_INLINE void gather_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
 {
     drape_real* row[9];
     for (int a = 0; a < 9; ++a) row[a] = scratch + a * s->m;
@@ -197,6 +192,53 @@ void drape_model_gather_rows(surface* s, int32_t row_begin, int32_t row_end, uin
             out[m - 1] = -(t0[m - 1] + t1[m - 2] + t2[m - 2]);
         }
     }
+}
+
+/* The kernels' copies: one for the build's own target, and with DRAPE_AVX2_KERNELS one compiled
+ * for AVX2 that MODEL_WIDE selects (the same operations node by node: bit-identical results). */
+static double stress_rows_baseline(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, int32_t* degenerate,
+                                   drape_real* scratch)
+{
+    return stress_rows_for_flags(s, row_begin, row_end, flags, degenerate, scratch);
+}
+
+static void gather_rows_baseline(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
+{
+    gather_rows(s, row_begin, row_end, flags, scratch);
+}
+
+#if DRAPE_AVX2_KERNELS
+static DRAPE_TARGET_AVX2 double stress_rows_avx2(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags,
+                                                 int32_t* degenerate, drape_real* scratch)
+{
+    return stress_rows_for_flags(s, row_begin, row_end, flags, degenerate, scratch);
+}
+
+static DRAPE_TARGET_AVX2 void gather_rows_avx2(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags,
+                                               drape_real* scratch)
+{
+    gather_rows(s, row_begin, row_end, flags, scratch);
+}
+#endif
+
+double drape_model_stress_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, int32_t* degenerate,
+                               drape_real* scratch)
+{
+#if DRAPE_AVX2_KERNELS
+    if (flags & MODEL_WIDE) return stress_rows_avx2(s, row_begin, row_end, flags, degenerate, scratch);
+#endif
+    return stress_rows_baseline(s, row_begin, row_end, flags, degenerate, scratch);
+}
+
+void drape_model_gather_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
+{
+#if DRAPE_AVX2_KERNELS
+    if (flags & MODEL_WIDE) {
+        gather_rows_avx2(s, row_begin, row_end, flags, scratch);
+        return;
+    }
+#endif
+    gather_rows_baseline(s, row_begin, row_end, flags, scratch);
 }
 
 double drape_model_internal_force(surface* s, uint32_t flags)

@@ -9,7 +9,8 @@
 enum model_flag {
     MODEL_CURVATURE = 1u << 0, ///< the curvature and coupling terms (needs the normal)
     MODEL_NORMALS = 1u << 1,   ///< store the unit normals (the fluid needs them)
-    MODEL_ENERGY = 1u << 2     ///< sum the energy of the rows
+    MODEL_ENERGY = 1u << 2,    ///< sum the energy of the rows
+    MODEL_WIDE = 1u << 3       ///< run the AVX2 copy of the kernels (the world sets it when the CPU has it)
 };
 
 /// Pass 1 over rows [row_begin, row_end): the stress arrays (and normals if asked).

@@ -1,8 +1,10 @@
 /* The world: defaults, memory size and layout, creation, surface slots and handles. */
 #include "world.h"
 
+#include "cpu_features.h"
 #include "effects.h"
 #include "integrators.h"
+#include "model.h"
 
 #include <string.h>
 
@@ -122,17 +124,25 @@ drape_force_def drape_default_force_def(void)
 
 #define MAX_CAPACITY (1u << 24)
 
+/* NULL if def (made by drape_default_world_def) is acceptable, else what is wrong with it. */
+static const char* world_def_problem(const drape_world_def* def)
+{
+    if (def->surface_capacity == 0 || def->surface_capacity >= 65535u) return "surface_capacity must be between 1 and 65534";
+    if (def->node_capacity < 9 || def->node_capacity > MAX_CAPACITY) return "node_capacity must be between 9 and 2^24";
+    if (def->constraint_capacity > MAX_CAPACITY) return "constraint_capacity must be at most 2^24";
+    if ((def->enqueue_task != NULL) != (def->finish_task != NULL)) return "enqueue_task and finish_task must be set together";
+    if (def->worker_count == 0) return "worker_count must be at least 1";
+    if (def->vector_instructions != DRAPE_VECTORS_AUTO && def->vector_instructions != DRAPE_VECTORS_BASELINE)
+        return "vector_instructions must be DRAPE_VECTORS_AUTO or DRAPE_VECTORS_BASELINE";
+    if (!real_all_finite(def->gravity, 3)) return "gravity must be finite";
+    if (!real_all_finite(def->fluid_velocity, 3)) return "fluid_velocity must be finite";
+    if (!real_is_finite(def->fluid_viscosity) || def->fluid_viscosity < 0) return "fluid_viscosity must be finite and >= 0";
+    return NULL;
+}
+
 static int world_def_valid(const drape_world_def* def)
 {
-    if (!def || def->internal_value != DEF_COOKIE) return 0;
-    if (def->surface_capacity == 0 || def->surface_capacity >= 65535u || def->node_capacity < 9 ||
-        def->node_capacity > MAX_CAPACITY || def->constraint_capacity > MAX_CAPACITY)
-        return 0;
-    if ((def->enqueue_task != NULL) != (def->finish_task != NULL) || def->worker_count == 0) return 0;
-    if (!real_all_finite(def->gravity, 3) || !real_all_finite(def->fluid_velocity, 3) ||
-        !real_is_finite(def->fluid_viscosity) || def->fluid_viscosity < 0)
-        return 0;
-    return 1;
+    return def && def->internal_value == DEF_COOKIE && !world_def_problem(def);
 }
 
 static size_t pool_bytes(const drape_world_def* def)
@@ -175,8 +185,9 @@ drape_result drape_world_create(const drape_world_def* def, void* memory, size_t
     if (out_world) *out_world = NULL;
     if (!def || !memory || !out_world) return DRAPE_ERROR_INVALID_ARGUMENT;
     if (def->internal_value != DEF_COOKIE) return DRAPE_ERROR_INVALID_DEF;
-    if (!world_def_valid(def)) {
-        log_message(def->log, def->log_user, "drape_world_create", "a capacity or environment value is out of range");
+    const char* problem = world_def_problem(def);
+    if (problem) {
+        log_message(def->log, def->log_user, "drape_world_create", problem);
         return DRAPE_ERROR_INVALID_ARGUMENT;
     }
     if (((uintptr_t)memory & (DRAPE_MEMORY_ALIGNMENT - 1)) != 0) {
@@ -213,6 +224,7 @@ drape_result drape_world_create(const drape_world_def* def, void* memory, size_t
         world->constraints[i].next = i + 2 <= def->constraint_capacity ? i + 2 : 0;
     }
     world->free_constraint = def->constraint_capacity ? 1 : 0;
+    world->model_flags = def->vector_instructions == DRAPE_VECTORS_AUTO && drape_cpu_offers_avx2() ? MODEL_WIDE : 0u;
     drape_memory_pool_init(&world->pool, cursor, pool_bytes(def), relocate_surface, world);
     world->bytes = needed;
     world->cookie = WORLD_COOKIE;
@@ -268,6 +280,7 @@ drape_result drape_world_get_counters(const drape_world* world, drape_world_coun
     counters->constraint_count = world->constraint_count;
     counters->bytes_used = world->pool.live_bytes;
     counters->bytes_capacity = world->pool.capacity;
+    counters->avx2_kernels = (world->model_flags & MODEL_WIDE) != 0;
     return DRAPE_OK;
 }
 

@@ -34,6 +34,7 @@ struct drape_world {
     uint32_t surface_count, node_count, constraint_count;
     uint32_t free_slot;       ///< first free slot + 1
     uint32_t free_constraint; ///< first free record + 1
+    uint32_t model_flags;     ///< kernel flags every force pass adds (MODEL_WIDE)
     surface_slot* slots;
     constraint_record* constraints;
     memory_pool pool;

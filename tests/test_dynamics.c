@@ -1,5 +1,6 @@
 /* Dynamics: energy conservation of both integrators, pins and point forces over their
- * intervals, and bit-identical repeat runs. */
+ * intervals, bit-identical repeat runs, and bit-identical runs of the two copies of the force
+ * kernels (the build's baseline vectors and, where the CPU has them, AVX2). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -148,9 +149,10 @@ static void point_forces_act_only_in_their_interval(void** state)
     assert_true(rise_after < rise_during);
 }
 
-static uint64_t run_digest(int32_t integrator)
+static uint64_t run_digest(int32_t integrator, int32_t vectors)
 {
     drape_world_def wdef = drape_default_world_def();
+    wdef.vector_instructions = vectors;
     wdef.fluid_viscosity = 0.5f;
     wdef.fluid_velocity[2] = 3;
     test_world tw;
@@ -158,6 +160,7 @@ static uint64_t run_digest(int32_t integrator)
     drape_surface_def def = flag_def(0.05f);
     def.integrator = integrator;
     def.substeps = 2;
+    def.material.coupling[0] = 0.05f; /* every term of the kernel */
     drape_surface_id id;
     assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
     assert_int_equal(flag_pin_mast(tw.world, id), DRAPE_OK);
@@ -174,9 +177,31 @@ static uint64_t run_digest(int32_t integrator)
 static void repeat_runs_are_bit_identical(void** state)
 {
     (void)state;
-    assert_true(run_digest(DRAPE_INTEGRATOR_EULER) == run_digest(DRAPE_INTEGRATOR_EULER));
-    assert_true(run_digest(DRAPE_INTEGRATOR_VERLET) == run_digest(DRAPE_INTEGRATOR_VERLET));
-    assert_true(run_digest(DRAPE_INTEGRATOR_VERLET) != run_digest(DRAPE_INTEGRATOR_EULER));
+    const int32_t v = DRAPE_VECTORS_AUTO;
+    assert_true(run_digest(DRAPE_INTEGRATOR_EULER, v) == run_digest(DRAPE_INTEGRATOR_EULER, v));
+    assert_true(run_digest(DRAPE_INTEGRATOR_VERLET, v) == run_digest(DRAPE_INTEGRATOR_VERLET, v));
+    assert_true(run_digest(DRAPE_INTEGRATOR_VERLET, v) != run_digest(DRAPE_INTEGRATOR_EULER, v));
+}
+
+static void vector_copies_give_bit_identical_results(void** state)
+{
+    (void)state;
+    drape_world_def wdef = drape_default_world_def();
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_world_counters counters;
+    assert_int_equal(drape_world_get_counters(tw.world, &counters), DRAPE_OK);
+    test_world_free(&tw);
+    for (int32_t integrator = DRAPE_INTEGRATOR_EULER; integrator <= DRAPE_INTEGRATOR_SEMI_IMPLICIT; ++integrator) {
+        const uint64_t automatic = run_digest(integrator, DRAPE_VECTORS_AUTO);
+        const uint64_t baseline = run_digest(integrator, DRAPE_VECTORS_BASELINE);
+        printf("  integrator %d: digest %016llx with %s kernels, %016llx with the baseline ones\n", (int)integrator,
+               (unsigned long long)automatic, counters.avx2_kernels ? "AVX2" : "baseline (no AVX2 here)",
+               (unsigned long long)baseline);
+        assert_true(automatic == baseline);
+    }
+    wdef.vector_instructions = 2;
+    assert_int_equal(drape_world_memory_size(&wdef), 0);
 }
 
 int main(void)
@@ -187,6 +212,7 @@ int main(void)
         cmocka_unit_test(pins_hold_during_their_interval),
         cmocka_unit_test(point_forces_act_only_in_their_interval),
         cmocka_unit_test(repeat_runs_are_bit_identical),
+        cmocka_unit_test(vector_copies_give_bit_identical_results),
     };
     return cmocka_run_group_tests_name("dynamics", tests, NULL, NULL);
 }

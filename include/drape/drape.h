@@ -128,6 +128,11 @@ typedef void drape_finish_task_fn(void* token, void* user);
 /// substeps value that lets the stability estimate choose the number of substeps each step.
 #define DRAPE_SUBSTEPS_AUTO (-1)
 
+/// Vector instructions of the force kernels (drape_world_def.vector_instructions). Both choices
+/// give bit-identical results; AUTO is faster where the CPU has more than the build targets.
+#define DRAPE_VECTORS_AUTO 0     ///< the widest the CPU offers of those the build carries (x86: AVX2, found by cpuid)
+#define DRAPE_VECTORS_BASELINE 1 ///< only those of the build's target (SSE2 on x86-64 by default)
+
 /// Time integrators.
 #define DRAPE_INTEGRATOR_EULER 0  ///< the paper's eqs. 17-19: v += a dt, then r += v dt
 #define DRAPE_INTEGRATOR_VERLET 1 ///< the paper's eq. 20, started second order
@@ -170,6 +175,7 @@ typedef struct drape_world_def {
     drape_finish_task_fn* finish_task;   ///< required with enqueue_task
     void* task_user;              ///< passed to enqueue_task and finish_task
     uint32_t worker_count;        ///< distinct worker indices the task callbacks may pass, >= 1
+    int32_t vector_instructions;  ///< DRAPE_VECTORS_AUTO (default) or DRAPE_VECTORS_BASELINE
     uint32_t internal_value;      ///< set by drape_default_world_def(); do not touch
 } drape_world_def;
 
@@ -266,6 +272,7 @@ typedef struct drape_world_counters {
     uint32_t constraint_count;
     size_t bytes_used;
     size_t bytes_capacity;
+    uint32_t avx2_kernels; ///< 1 if the force kernels run their AVX2 copy (chosen at creation)
 } drape_world_counters;
 
 /// The opaque world; it lives inside the caller's memory block.

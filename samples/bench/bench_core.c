@@ -1,5 +1,6 @@
-/* Core step cost: ns per node-step of the full model ("euler", every effect on) and of the
- * metric-only model with gravity, by grid size. Prints medians of several runs. */
+/* Core step cost: ns per node-step of the full model ("euler", every effect on) with the
+ * default vector instructions and with the baseline ones, and of the metric-only model with
+ * gravity, by grid size; then one thread against two. Prints medians of several runs. */
 #include <drape/drape.h>
 
 #include "bench_timing.h"
@@ -19,10 +20,11 @@ typedef struct bench_sheet {
     int32_t size;
 } bench_sheet;
 
-static int bench_sheet_create(bench_sheet* sheet, int32_t size, int full, drape_task_pool* pool)
+static int bench_sheet_create(bench_sheet* sheet, int32_t size, int full, int32_t vectors, drape_task_pool* pool)
 {
     drape_world_def wdef = drape_default_world_def();
     if (pool) drape_task_pool_attach(pool, &wdef);
+    wdef.vector_instructions = vectors;
     wdef.node_capacity = (uint32_t)(size * size);
     wdef.surface_capacity = 1;
     if (full) {
@@ -56,16 +58,18 @@ static int bench_sheet_create(bench_sheet* sheet, int32_t size, int full, drape_
     return 1;
 }
 
-/* Wall-clock ns per node-step of one run of about 4 million node-steps. */
-static double bench_sheet_run(bench_sheet* sheet)
+/* ns per node-step of one run of about 4 million node-steps: of the process's CPU time (one
+ * thread: what a shared machine disturbs least) or, for the threads, of the wall clock. */
+static double bench_sheet_run(bench_sheet* sheet, int wall)
 {
     const long node_steps_per_run = 4000000L;
     const long nodes = (long)sheet->size * sheet->size;
     int steps = (int)(node_steps_per_run / nodes);
     if (steps < 10) steps = 10;
-    const double start = drape_bench_wall_seconds();
+    double (*clock)(void) = wall ? drape_bench_wall_seconds : drape_bench_cpu_seconds;
+    const double start = clock();
     for (int i = 0; i < steps; ++i) drape_world_step(sheet->world, 0.0002f);
-    return (drape_bench_wall_seconds() - start) * 1e9 / ((double)steps * (double)nodes);
+    return (clock() - start) * 1e9 / ((double)steps * (double)nodes);
 }
 
 static void bench_sheet_destroy(bench_sheet* sheet)
@@ -79,17 +83,23 @@ static void bench_sheet_destroy(bench_sheet* sheet)
     free(sheet->memory);
 }
 
-/* Median ns per node-step over runs of a size x size sheet; -1 if it cannot be made. */
-static double measure(int32_t size, int full, int runs)
+/* Median CPU ns per node-step over runs of a size x size sheet, of the full model with the
+ * default vector instructions, of the full model with the baseline ones, and of gravity and
+ * the metric alone; the runs of the three alternate. 0 if a sheet cannot be made. */
+static void measure(int32_t size, int runs, double ns[3])
 {
-    bench_sheet sheet;
-    double samples[15], middle = -1;
-    if (bench_sheet_create(&sheet, size, full, NULL)) {
-        for (int run = 0; run < runs; ++run) samples[run] = bench_sheet_run(&sheet);
-        middle = drape_bench_median(samples, runs);
+    bench_sheet sheet[3];
+    const int full[3] = {1, 1, 0};
+    const int32_t vectors[3] = {DRAPE_VECTORS_AUTO, DRAPE_VECTORS_BASELINE, DRAPE_VECTORS_AUTO};
+    int made = 1;
+    for (int c = 0; c < 3; ++c) made &= bench_sheet_create(&sheet[c], size, full[c], vectors[c], NULL);
+    double samples[3][15];
+    for (int run = 0; made && run < runs; ++run)
+        for (int c = 0; c < 3; ++c) samples[c][run] = bench_sheet_run(&sheet[c], 0);
+    for (int c = 0; c < 3; ++c) {
+        ns[c] = made ? drape_bench_median(samples[c], runs) : 0;
+        bench_sheet_destroy(&sheet[c]);
     }
-    bench_sheet_destroy(&sheet);
-    return middle;
 }
 
 /* One thread against the calling thread plus the pool's, on two identical 200x200 sheets whose
@@ -98,12 +108,13 @@ static double measure(int32_t size, int full, int runs)
 static void measure_threads(drape_task_pool* pool, int32_t workers, int runs)
 {
     bench_sheet one, many;
-    const int made = bench_sheet_create(&one, 200, 1, NULL) & bench_sheet_create(&many, 200, 1, pool);
+    const int made = bench_sheet_create(&one, 200, 1, DRAPE_VECTORS_AUTO, NULL) &
+                     bench_sheet_create(&many, 200, 1, DRAPE_VECTORS_AUTO, pool);
     if (made) {
         double t1[15], tn[15], ratio[15];
         for (int run = 0; run < runs; ++run) {
-            t1[run] = bench_sheet_run(&one);
-            tn[run] = bench_sheet_run(&many);
+            t1[run] = bench_sheet_run(&one, 1);
+            tn[run] = bench_sheet_run(&many, 1);
             ratio[run] = t1[run] / tn[run];
         }
         const double speedup = drape_bench_median(ratio, runs);
@@ -115,14 +126,31 @@ static void measure_threads(drape_task_pool* pool, int32_t workers, int runs)
     bench_sheet_destroy(&many);
 }
 
+/* Which copy of the force kernels a default world runs. */
+static const char* default_kernels(void)
+{
+    bench_sheet sheet;
+    drape_world_counters counters;
+    const char* kernels = "unknown";
+    if (bench_sheet_create(&sheet, 8, 0, DRAPE_VECTORS_AUTO, NULL) &&
+        drape_world_get_counters(sheet.world, &counters) == DRAPE_OK)
+        kernels = counters.avx2_kernels ? "AVX2" : "baseline";
+    bench_sheet_destroy(&sheet);
+    return kernels;
+}
+
 int main(void)
 {
     const int32_t sizes[] = {8, 20, 50, 100, 200};
-    printf("bench_core: ns per node-step, median of 5 runs (drape_real = %u bytes)\n", drape_real_size());
-    printf("%8s %12s %14s %8s\n", "grid", "full model", "metric+gravity", "ratio");
+    printf("bench_core: CPU ns per node-step, median of 5 alternating runs (drape_real = %u bytes; "
+           "the default vector instructions run the %s kernels)\n",
+           drape_real_size(), default_kernels());
+    printf("%8s %12s %16s %8s %14s %8s\n", "grid", "full model", "full, baseline", "ratio", "metric+gravity", "ratio");
     for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; ++i) {
-        const double full = measure(sizes[i], 1, 5), lean = measure(sizes[i], 0, 5);
-        printf("%4dx%-4d %12.1f %14.1f %8.2f\n", sizes[i], sizes[i], full, lean, lean / full);
+        double ns[3];
+        measure(sizes[i], 5, ns);
+        printf("%4dx%-4d %12.1f %16.1f %8.2f %14.1f %8.2f\n", sizes[i], sizes[i], ns[0], ns[1], ns[1] / ns[0], ns[2],
+               ns[2] / ns[0]);
     }
     drape_task_pool* pool = drape_task_pool_create(1);
     if (pool) {
