@@ -1,6 +1,7 @@
 /* Run-time CPU feature detection for the force kernels' dispatch: cpuid and xgetbv read
  * directly (cpuid.h is inline assembly, so the core still links against nothing). */
 #include "cpu_features.h"
+#include "vectorize.h"
 
 #if DRAPE_AVX2_KERNELS
 #include <cpuid.h>

@@ -1,13 +1,15 @@
 /* Effects: external forces and constraints (DESIGN.md section 2, "Other forces", "Constraints"). */
 #include "effects.h"
 
+#include "vectorize.h"
+
 static int active(const constraint_record* c, int64_t iteration)
 {
     return iteration >= c->from && (c->until < 0 || iteration < c->until);
 }
 
 /* Row kernels, with restrict parameters so that the loops vectorise. */
-static void gravity_row(drape_real* restrict fx, drape_real* restrict fy, drape_real* restrict fz,
+static DRAPE_ALWAYS_INLINE void gravity_row(drape_real* restrict fx, drape_real* restrict fy, drape_real* restrict fz,
                         const drape_real* restrict area1, int32_t m, drape_real row_mass, const drape_real g[3])
 {
     for (int32_t k = 0; k < m; ++k) {
@@ -18,7 +20,7 @@ static void gravity_row(drape_real* restrict fx, drape_real* restrict fy, drape_
     }
 }
 
-static void damping_row(drape_real* restrict fx, drape_real* restrict fy, drape_real* restrict fz,
+static DRAPE_ALWAYS_INLINE void damping_row(drape_real* restrict fx, drape_real* restrict fy, drape_real* restrict fz,
                         const drape_real* restrict vx, const drape_real* restrict vy, const drape_real* restrict vz,
                         const drape_real* restrict area1, int32_t m, drape_real row_gamma)
 {
@@ -31,7 +33,7 @@ static void damping_row(drape_real* restrict fx, drape_real* restrict fy, drape_
 }
 
 /* Terzopoulos et al. 1987: nu A [n . (u - v)] n, with the normals of the stress pass. */
-static void fluid_row(drape_real* restrict fx, drape_real* restrict fy, drape_real* restrict fz,
+static DRAPE_ALWAYS_INLINE void fluid_row(drape_real* restrict fx, drape_real* restrict fy, drape_real* restrict fz,
                       const drape_real* restrict vx, const drape_real* restrict vy, const drape_real* restrict vz,
                       const drape_real* restrict nx, const drape_real* restrict ny, const drape_real* restrict nz,
                       const drape_real* restrict area1, int32_t m, drape_real row_nu, const drape_real u[3])
@@ -44,8 +46,8 @@ static void fluid_row(drape_real* restrict fx, drape_real* restrict fy, drape_re
     }
 }
 
-void drape_effects_add_field_forces(const drape_world* world, surface* s, uint32_t effects, int32_t row_begin,
-                                    int32_t row_end)
+static DRAPE_ALWAYS_INLINE void field_forces_body(const drape_world* world, surface* s, uint32_t effects,
+                                                  int32_t row_begin, int32_t row_end)
 {
     const int32_t m = s->m;
     for (int32_t l = row_begin; l < row_end; ++l) {
@@ -59,6 +61,15 @@ void drape_effects_add_field_forces(const drape_world* world, surface* s, uint32
             fluid_row(s->fx + o, s->fy + o, s->fz + o, s->vx + o, s->vy + o, s->vz + o, s->nx + o, s->ny + o, s->nz + o,
                       s->area1, m, world->fluid_viscosity * s->area2[l], world->fluid_velocity);
     }
+}
+
+DRAPE_KERNEL_COPIES(field_forces, (const drape_world* world, surface* s, uint32_t effects, int32_t row_begin, int32_t row_end),
+                    (world, s, effects, row_begin, row_end))
+
+void drape_effects_add_field_forces(const drape_world* world, surface* s, uint32_t effects, int32_t row_begin,
+                                    int32_t row_end, uint32_t wide)
+{
+    DRAPE_KERNEL_RUN(wide, field_forces, (world, s, effects, row_begin, row_end));
 }
 
 void drape_effects_add_point_forces(const drape_world* world, surface* s, int32_t first, int32_t last)

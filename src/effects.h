@@ -5,9 +5,10 @@
 
 #include "world.h"
 
-/// Adds the field forces of the effect set (gravity, damping, fluid) to rows [row_begin, row_end).
+/// Adds the field forces of the effect set (gravity, damping, fluid) to rows [row_begin, row_end);
+/// wide non-zero runs the AVX2 copy (src/vectorize.h).
 void drape_effects_add_field_forces(const drape_world* world, surface* s, uint32_t effects, int32_t row_begin,
-                                    int32_t row_end);
+                                    int32_t row_end, uint32_t wide);
 
 /// Adds the point forces active at the surface's current iteration on nodes [first, last).
 void drape_effects_add_point_forces(const drape_world* world, surface* s, int32_t first, int32_t last);

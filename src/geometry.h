@@ -5,21 +5,7 @@
 #define DRAPE_GEOMETRY_H
 
 #include "surface.h"
-
-/* DRAPE_ALWAYS_INLINE: the kernels' own layers (src/model.c), which must be inlined into each
- * copy of the kernels. DRAPE_HELPER_INLINE: the helpers below, which must be inlined too (a
- * call inside the node loop stops its vectorisation): GCC's inlining budget gives up on them
- * in the AVX2 copy unless told; clang inlines them anyway, and fails to vectorise if told. */
-#if defined(__GNUC__) || defined(__clang__)
-#define DRAPE_ALWAYS_INLINE __attribute__((always_inline)) inline
-#else
-#define DRAPE_ALWAYS_INLINE inline
-#endif
-#if defined(__GNUC__) && !defined(__clang__)
-#define DRAPE_HELPER_INLINE __attribute__((always_inline)) inline
-#else
-#define DRAPE_HELPER_INLINE inline
-#endif
+#include "vectorize.h"
 
 /// Threshold of the degenerate-normal rule (see unit_normal).
 #define DEGENERATE_SIN2 ((drape_real)1e-10)

@@ -6,12 +6,13 @@
 #include "model.h"
 #include "semi_implicit.h"
 #include "stability.h"
+#include "vectorize.h"
 
 #include <math.h>
 #include <string.h>
 
 /* Eqs. 17-19: a from the state at t; v += a dt; r += v dt. */
-static void euler_update(surface* s, drape_real h, int32_t begin, int32_t end)
+static DRAPE_ALWAYS_INLINE void euler_update(surface* s, drape_real h, int32_t begin, int32_t end)
 {
     drape_real* restrict x = s->x;
     drape_real* restrict y = s->y;
@@ -23,6 +24,8 @@ static void euler_update(surface* s, drape_real h, int32_t begin, int32_t end)
     const drape_real* restrict fy = s->fy;
     const drape_real* restrict fz = s->fz;
     const drape_real* restrict inv_mass = s->inv_mass;
+    /* Inlined into the band task, GCC leaves this loop scalar without the pragma. */
+    DRAPE_SIMD_LOOP("omp simd")
     for (int32_t i = begin; i < end; ++i) {
         const drape_real c = inv_mass[i] * h;
         vx[i] += fx[i] * c;
@@ -40,7 +43,7 @@ static void euler_update(surface* s, drape_real h, int32_t begin, int32_t end)
  * positions (in float that lost the step's digits at small h). A changed step needs nothing
  * special (w is a velocity). The first step starts from r(-h) = r(0) - v(0) h + a(0) h^2 / 2,
  * i.e. w = v + a h / 2, which makes it second order. */
-static inline void verlet_axis(drape_real* restrict r, drape_real* restrict w, drape_real* restrict v,
+static DRAPE_ALWAYS_INLINE void verlet_axis(drape_real* restrict r, drape_real* restrict w, drape_real* restrict v,
                                const drape_real* restrict f, const drape_real* restrict inv_mass, int32_t begin,
                                int32_t end, drape_real h, int started)
 {
@@ -56,7 +59,7 @@ static inline void verlet_axis(drape_real* restrict r, drape_real* restrict w, d
     }
 }
 
-static void verlet_update(surface* s, drape_real h, int32_t begin, int32_t end)
+static DRAPE_ALWAYS_INLINE void verlet_update(surface* s, drape_real h, int32_t begin, int32_t end)
 {
     const int started = s->verlet_started;
     verlet_axis(s->x, s->wx, s->vx, s->fx, s->inv_mass, begin, end, h, started);
@@ -66,7 +69,7 @@ static void verlet_update(surface* s, drape_real h, int32_t begin, int32_t end)
 
 /* The optional speed clamp: scales every velocity above max_speed down to it and pulls the
  * position back along with it (Verlet's half-step velocity takes the clamped value). */
-static void clamp_speed(surface* s, drape_real h, int32_t begin, int32_t end)
+static DRAPE_ALWAYS_INLINE void clamp_speed(surface* s, drape_real h, int32_t begin, int32_t end)
 {
     const drape_real limit = s->max_speed, limit2 = limit * limit;
     const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET;
@@ -125,12 +128,19 @@ static void stress_task(int32_t begin, int32_t end, uint32_t worker, void* conte
     }
 }
 
-static void update_nodes(const substep_work* work, int32_t first, int32_t last)
+static DRAPE_ALWAYS_INLINE void update_nodes_body(const substep_work* work, int32_t first, int32_t last)
 {
     surface* s = work->s;
     if (s->integrator == DRAPE_INTEGRATOR_VERLET) verlet_update(s, work->h, first, last);
     else euler_update(s, work->h, first, last);
     if (s->max_speed > 0) clamp_speed(s, work->h, first, last);
+}
+
+DRAPE_KERNEL_COPIES(update_nodes, (const substep_work* work, int32_t first, int32_t last), (work, first, last))
+
+static void update_nodes(const substep_work* work, int32_t first, int32_t last)
+{
+    DRAPE_KERNEL_RUN(work->flags & MODEL_WIDE, update_nodes, (work, first, last));
 }
 
 /* Gather and field forces; fused, also the rest of the substep for the band's own nodes (the
@@ -143,7 +153,7 @@ static void gather_task(int32_t begin, int32_t end, uint32_t worker, void* conte
     for (int32_t b = begin; b < end; ++b) {
         const int32_t r0 = b * SURFACE_BAND_ROWS, r1 = r0 + SURFACE_BAND_ROWS < s->n ? r0 + SURFACE_BAND_ROWS : s->n;
         drape_model_gather_rows(s, r0, r1, work->flags, s->band_scratch + 9 * s->m * b);
-        drape_effects_add_field_forces(work->world, s, work->effects, r0, r1);
+        drape_effects_add_field_forces(work->world, s, work->effects, r0, r1, work->flags & MODEL_WIDE);
         if (!work->fused) continue;
         int32_t first, last;
         band_nodes(s, b, &first, &last);

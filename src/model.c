@@ -11,7 +11,6 @@
  * shared out among threads. */
 #include "model.h"
 
-#include "cpu_features.h"
 #include "geometry.h"
 
 #include <string.h>
@@ -95,15 +94,6 @@ static DRAPE_ALWAYS_INLINE drape_real stress_node(surface* s, const drape_real* 
     return area * energy;
 }
 
-/* DRAPE_SIMD_LOOP asks for the vectorisation of a loop whose iterations are independent
- * (OpenMP's simd pragma, which needs no OpenMP runtime: the build passes -fopenmp-simd and
- * defines DRAPE_SIMD_PRAGMAS). Without it the loop is plain C and gives the same results. */
-#if defined(DRAPE_SIMD_PRAGMAS)
-#define DRAPE_SIMD_LOOP(clauses) _Pragma(clauses)
-#else
-#define DRAPE_SIMD_LOOP(clauses)
-#endif
-
 static DRAPE_ALWAYS_INLINE double stress_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, int32_t* degenerate,
                                  drape_real* energy_row)
 {
@@ -126,18 +116,18 @@ static DRAPE_ALWAYS_INLINE double stress_rows(surface* s, int32_t row_begin, int
 }
 
 /* One specialised copy per flag set, so the node kernel carries no run-time branch on them. */
-static DRAPE_ALWAYS_INLINE double stress_rows_for_flags(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags,
-                                                        int32_t* degenerate, drape_real* scratch)
+static DRAPE_ALWAYS_INLINE void stress_rows_body(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags,
+                                                 int32_t* degenerate, drape_real* scratch, double* energy)
 {
     switch (flags & 7u) {
-    case 0: return stress_rows(s, row_begin, row_end, 0, degenerate, scratch);
-    case 1: return stress_rows(s, row_begin, row_end, 1, degenerate, scratch);
-    case 2: return stress_rows(s, row_begin, row_end, 2, degenerate, scratch);
-    case 3: return stress_rows(s, row_begin, row_end, 3, degenerate, scratch);
-    case 4: return stress_rows(s, row_begin, row_end, 4, degenerate, scratch);
-    case 5: return stress_rows(s, row_begin, row_end, 5, degenerate, scratch);
-    case 6: return stress_rows(s, row_begin, row_end, 6, degenerate, scratch);
-    default: return stress_rows(s, row_begin, row_end, 7, degenerate, scratch);
+    case 0: *energy = stress_rows(s, row_begin, row_end, 0, degenerate, scratch); break;
+    case 1: *energy = stress_rows(s, row_begin, row_end, 1, degenerate, scratch); break;
+    case 2: *energy = stress_rows(s, row_begin, row_end, 2, degenerate, scratch); break;
+    case 3: *energy = stress_rows(s, row_begin, row_end, 3, degenerate, scratch); break;
+    case 4: *energy = stress_rows(s, row_begin, row_end, 4, degenerate, scratch); break;
+    case 5: *energy = stress_rows(s, row_begin, row_end, 5, degenerate, scratch); break;
+    case 6: *energy = stress_rows(s, row_begin, row_end, 6, degenerate, scratch); break;
+    default: *energy = stress_rows(s, row_begin, row_end, 7, degenerate, scratch); break;
     }
 }
 
@@ -146,7 +136,7 @@ static DRAPE_ALWAYS_INLINE void add_scaled(drape_real* restrict out, const drape
     for (int32_t k = 0; k < count; ++k) out[k] += scale * in[k];
 }
 
-static DRAPE_ALWAYS_INLINE void gather_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
+static DRAPE_ALWAYS_INLINE void gather_rows_body(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
 {
     drape_real* row[9];
     for (int a = 0; a < 9; ++a) row[a] = scratch + a * s->m;
@@ -194,51 +184,24 @@ static DRAPE_ALWAYS_INLINE void gather_rows(surface* s, int32_t row_begin, int32
     }
 }
 
-/* The kernels' copies: one for the build's own target, and with DRAPE_AVX2_KERNELS one compiled
- * for AVX2 that MODEL_WIDE selects (the same operations node by node: bit-identical results). */
-static double stress_rows_baseline(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, int32_t* degenerate,
-                                   drape_real* scratch)
-{
-    return stress_rows_for_flags(s, row_begin, row_end, flags, degenerate, scratch);
-}
-
-static void gather_rows_baseline(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
-{
-    gather_rows(s, row_begin, row_end, flags, scratch);
-}
-
-#if DRAPE_AVX2_KERNELS
-static DRAPE_TARGET_AVX2 double stress_rows_avx2(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags,
-                                                 int32_t* degenerate, drape_real* scratch)
-{
-    return stress_rows_for_flags(s, row_begin, row_end, flags, degenerate, scratch);
-}
-
-static DRAPE_TARGET_AVX2 void gather_rows_avx2(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags,
-                                               drape_real* scratch)
-{
-    gather_rows(s, row_begin, row_end, flags, scratch);
-}
-#endif
+DRAPE_KERNEL_COPIES(stress_rows,
+                    (surface * s, int32_t row_begin, int32_t row_end, uint32_t flags, int32_t* degenerate,
+                     drape_real* scratch, double* energy),
+                    (s, row_begin, row_end, flags, degenerate, scratch, energy))
+DRAPE_KERNEL_COPIES(gather_rows, (surface * s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch),
+                    (s, row_begin, row_end, flags, scratch))
 
 double drape_model_stress_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, int32_t* degenerate,
                                drape_real* scratch)
 {
-#if DRAPE_AVX2_KERNELS
-    if (flags & MODEL_WIDE) return stress_rows_avx2(s, row_begin, row_end, flags, degenerate, scratch);
-#endif
-    return stress_rows_baseline(s, row_begin, row_end, flags, degenerate, scratch);
+    double energy = 0;
+    DRAPE_KERNEL_RUN(flags & MODEL_WIDE, stress_rows, (s, row_begin, row_end, flags, degenerate, scratch, &energy));
+    return energy;
 }
 
 void drape_model_gather_rows(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
 {
-#if DRAPE_AVX2_KERNELS
-    if (flags & MODEL_WIDE) {
-        gather_rows_avx2(s, row_begin, row_end, flags, scratch);
-        return;
-    }
-#endif
-    gather_rows_baseline(s, row_begin, row_end, flags, scratch);
+    DRAPE_KERNEL_RUN(flags & MODEL_WIDE, gather_rows, (s, row_begin, row_end, flags, scratch));
 }
 
 double drape_model_internal_force(surface* s, uint32_t flags)

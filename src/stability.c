@@ -182,12 +182,6 @@ void drape_guard_restore(surface* s)
     s->verlet_started = s->backup_verlet_started;
 }
 
-#if defined(DRAPE_SIMD_PRAGMAS)
-#define DRAPE_SIMD_REDUCTION _Pragma("omp simd reduction(+:kinetic, moved, not_finite) reduction(max:fastest)")
-#else
-#define DRAPE_SIMD_REDUCTION
-#endif
-
 /* Per band, one pass over the state: 2 K = sum m v^2, sum m |dr|^2 against the step's start,
  * the largest v^2, and a NaN where any position or velocity is not finite; kept in the band's
  * scratch (free between steps) and summed over the bands in order by guard_totals. */
@@ -206,7 +200,7 @@ void drape_guard_sum_band(surface* s, int32_t band, int against_backup)
     const drape_real* restrict bz = against_backup ? s->backup[2] : s->z;
     const drape_real* restrict inv_mass = s->inv_mass;
     drape_real kinetic = 0, moved = 0, not_finite = 0, fastest = 0;
-    DRAPE_SIMD_REDUCTION
+    DRAPE_SIMD_LOOP("omp simd reduction(+:kinetic, moved, not_finite) reduction(max:fastest)")
     for (int32_t i = first; i < last; ++i) {
         const drape_real mass = 1 / inv_mass[i];
         const drape_real v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
