@@ -119,7 +119,7 @@ static void stress_task(int32_t begin, int32_t end, uint32_t worker, void* conte
     for (int32_t b = begin; b < end; ++b) {
         if (work->save) {
             drape_guard_save_band(s, b);
-            drape_guard_sum_band(s, b, 0);
+            drape_guard_sum_band(s, b, 0, work->flags & MODEL_WIDE);
         }
         const int32_t r0 = b * SURFACE_BAND_ROWS, r1 = r0 + SURFACE_BAND_ROWS < s->n ? r0 + SURFACE_BAND_ROWS : s->n;
         int32_t degenerate = 0;
@@ -160,7 +160,7 @@ static void gather_task(int32_t begin, int32_t end, uint32_t worker, void* conte
         if (work->effects & EFFECT_FORCES) drape_effects_add_point_forces(work->world, s, first, last);
         update_nodes(work, first, last);
         if (work->effects & EFFECT_PINS) drape_effects_apply_pins(work->world, s, first, last);
-        if (work->check) drape_guard_sum_band(s, b, 1);
+        if (work->check) drape_guard_sum_band(s, b, 1, work->flags & MODEL_WIDE);
     }
 }
 
@@ -178,7 +178,7 @@ static void check_task(int32_t begin, int32_t end, uint32_t worker, void* contex
 {
     (void)worker;
     substep_work* work = (substep_work*)context;
-    for (int32_t b = begin; b < end; ++b) drape_guard_sum_band(work->s, b, 1);
+    for (int32_t b = begin; b < end; ++b) drape_guard_sum_band(work->s, b, 1, work->flags & MODEL_WIDE);
 }
 
 /* Runs task over the surface's bands, through the world's task callbacks when it has them and

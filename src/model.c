@@ -136,6 +136,69 @@ static DRAPE_ALWAYS_INLINE void add_scaled(drape_real* restrict out, const drape
     for (int32_t k = 0; k < count; ++k) out[k] += scale * in[k];
 }
 
+/* The terms of row j from the stress of every row within reach (j - 2 to j + 2, clamped), with
+ * the weights the inward stencils give them; for the rows near the top and bottom borders. */
+static DRAPE_ALWAYS_INLINE void border_row_terms(const surface* s, int32_t j, int curvature, drape_real* const row[9])
+{
+    const int32_t m = s->m, n = s->n;
+    for (int a = 0; a < 9; ++a) memset(row[a], 0, sizeof(drape_real) * (size_t)m);
+    const int32_t lo = j - 2 > 0 ? j - 2 : 0, hi = j + 2 < n - 1 ? j + 2 : n - 1;
+    for (int32_t l = lo; l <= hi; ++l) {
+        const int32_t q = l < n - 1 ? l : n - 2, d = clamp_index(l, 1, n - 2);
+        const drape_real w2 = (drape_real)((q + 1 == j) - (q == j));
+        const drape_real w22 = (drape_real)((d - 1 == j) + (d + 1 == j) - 2 * (d == j));
+        for (int a = 0; a < 3; ++a) {
+            const drape_real* p2 = s->stress.p2[a] + m * l;
+            if (l == j) add_scaled(row[3 + a], s->stress.p1[a] + m * l, 1, m);
+            if (w2 != 0) add_scaled(row[a], p2, w2, m);
+            if (curvature) {
+                if (l == j) add_scaled(row[6 + a], s->stress.q11[a] + m * l, 1, m);
+                if (w2 != 0) add_scaled(row[3 + a], s->stress.q12[a] + m * l, w2, m);
+                if (w22 != 0) add_scaled(row[a], s->stress.q22[a] + m * l, w22, m);
+            }
+        }
+    }
+}
+
+/* The same sums for a row with 3 <= j <= n - 4, where every stencil within reach is an interior
+ * one (p2: +1 at j - 1, -1 at j; q12 likewise; q22: +1, -2, +1 at j - 1, j, j + 1), in one pass
+ * instead of a cleared row and one pass per term. The additions keep the order of
+ * border_row_terms, from the same zero, so the results are bit-identical. */
+static DRAPE_ALWAYS_INLINE void interior_row_terms(const surface* s, int32_t j, int curvature, drape_real* const row[9])
+{
+    const int32_t m = s->m;
+    const drape_real zero = 0;
+    for (int a = 0; a < 3; ++a) {
+        const drape_real* restrict p1 = s->stress.p1[a] + m * j;
+        const drape_real* restrict p2_before = s->stress.p2[a] + m * (j - 1);
+        const drape_real* restrict p2 = p2_before + m;
+        drape_real* restrict t0 = row[a];
+        drape_real* restrict t1 = row[3 + a];
+        drape_real* restrict t2 = row[6 + a];
+        if (curvature) {
+            const drape_real* restrict q11 = s->stress.q11[a] + m * j;
+            const drape_real* restrict q12_before = s->stress.q12[a] + m * (j - 1);
+            const drape_real* restrict q12 = q12_before + m;
+            const drape_real* restrict q22_before = s->stress.q22[a] + m * (j - 1);
+            const drape_real* restrict q22 = q22_before + m;
+            const drape_real* restrict q22_after = q22 + m;
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t k = 0; k < m; ++k) {
+                t0[k] = ((((zero + p2_before[k]) + q22_before[k]) + -p2[k]) + -2 * q22[k]) + q22_after[k];
+                t1[k] = ((zero + q12_before[k]) + p1[k]) + -q12[k];
+                t2[k] = zero + q11[k];
+            }
+        } else {
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t k = 0; k < m; ++k) {
+                t0[k] = (zero + p2_before[k]) + -p2[k];
+                t1[k] = zero + p1[k];
+                t2[k] = zero;
+            }
+        }
+    }
+}
+
 static DRAPE_ALWAYS_INLINE void gather_rows_body(surface* s, int32_t row_begin, int32_t row_end, uint32_t flags, drape_real* scratch)
 {
     drape_real* row[9];
@@ -146,22 +209,10 @@ static DRAPE_ALWAYS_INLINE void gather_rows_body(surface* s, int32_t row_begin, 
     for (int32_t j = row_begin; j < row_end; ++j) {
         /* row[0..2]: terms that land on the node itself along k, row[3..5]: terms under the
          * adjoint of the forward difference, row[6..8]: under the adjoint of the second one. */
-        for (int a = 0; a < 9; ++a) memset(row[a], 0, sizeof(drape_real) * (size_t)m);
-        const int32_t lo = j - 2 > 0 ? j - 2 : 0, hi = j + 2 < n - 1 ? j + 2 : n - 1;
-        for (int32_t l = lo; l <= hi; ++l) {
-            const int32_t q = l < n - 1 ? l : n - 2, d = clamp_index(l, 1, n - 2);
-            const drape_real w2 = (drape_real)((q + 1 == j) - (q == j));
-            const drape_real w22 = (drape_real)((d - 1 == j) + (d + 1 == j) - 2 * (d == j));
-            for (int a = 0; a < 3; ++a) {
-                const drape_real* p2 = s->stress.p2[a] + m * l;
-                if (l == j) add_scaled(row[3 + a], s->stress.p1[a] + m * l, 1, m);
-                if (w2 != 0) add_scaled(row[a], p2, w2, m);
-                if (curvature) {
-                    if (l == j) add_scaled(row[6 + a], s->stress.q11[a] + m * l, 1, m);
-                    if (w2 != 0) add_scaled(row[3 + a], s->stress.q12[a] + m * l, w2, m);
-                    if (w22 != 0) add_scaled(row[a], s->stress.q22[a] + m * l, w22, m);
-                }
-            }
+        if (j >= 3 && j <= n - 4) {
+            interior_row_terms(s, j, curvature, row);
+        } else {
+            border_row_terms(s, j, curvature, row);
         }
         for (int a = 0; a < 3; ++a) {
             drape_real* t0 = row[a];

@@ -25,6 +25,7 @@
 #include "stability.h"
 
 #include "geometry.h"
+#include "vectorize.h"
 
 #include <string.h>
 
@@ -182,40 +183,72 @@ void drape_guard_restore(surface* s)
     s->verlet_started = s->backup_verlet_started;
 }
 
+/* The guard's sums run in GUARD_LANES fixed lanes: node first + i adds into lane i % GUARD_LANES
+ * and the lanes are summed in order at the end, so the sums are the same whatever the width of
+ * the vectors that carry the lanes (two of SSE2, one of AVX2). */
+#define GUARD_LANES 8
+
+typedef struct guard_lanes {
+    drape_real kinetic[GUARD_LANES], moved[GUARD_LANES], fastest[GUARD_LANES], not_finite[GUARD_LANES];
+} guard_lanes;
+
+typedef struct guard_view {
+    const drape_real *x, *y, *z, *vx, *vy, *vz, *bx, *by, *bz, *inv_mass;
+} guard_view;
+
+static DRAPE_ALWAYS_INLINE void guard_add_node(const guard_view* v, int32_t i, int lane, guard_lanes* sums)
+{
+    const drape_real mass = 1 / v->inv_mass[i];
+    const drape_real v2 = v->vx[i] * v->vx[i] + v->vy[i] * v->vy[i] + v->vz[i] * v->vz[i];
+    const drape_real dx = v->x[i] - v->bx[i], dy = v->y[i] - v->by[i], dz = v->z[i] - v->bz[i];
+    sums->kinetic[lane] += mass * v2;
+    sums->moved[lane] += mass * (dx * dx + dy * dy + dz * dz);
+    sums->fastest[lane] = v2 > sums->fastest[lane] ? v2 : sums->fastest[lane];
+    /* x - x is 0 for a finite x and NaN otherwise. */
+    sums->not_finite[lane] += (v->x[i] - v->x[i]) + (v->y[i] - v->y[i]) + (v->z[i] - v->z[i]) + (v2 - v2);
+}
+
 /* Per band, one pass over the state: 2 K = sum m v^2, sum m |dr|^2 against the step's start,
  * the largest v^2, and a NaN where any position or velocity is not finite; kept in the band's
  * scratch (free between steps) and summed over the bands in order by guard_totals. */
-void drape_guard_sum_band(surface* s, int32_t band, int against_backup)
+static DRAPE_ALWAYS_INLINE void sum_band_body(surface* s, int32_t band, int against_backup)
 {
     const int32_t first = band * SURFACE_BAND_ROWS * s->m;
     const int32_t last = first + SURFACE_BAND_ROWS * s->m < s->count ? first + SURFACE_BAND_ROWS * s->m : s->count;
-    const drape_real* restrict x = s->x;
-    const drape_real* restrict y = s->y;
-    const drape_real* restrict z = s->z;
-    const drape_real* restrict vx = s->vx;
-    const drape_real* restrict vy = s->vy;
-    const drape_real* restrict vz = s->vz;
-    const drape_real* restrict bx = against_backup ? s->backup[0] : s->x;
-    const drape_real* restrict by = against_backup ? s->backup[1] : s->y;
-    const drape_real* restrict bz = against_backup ? s->backup[2] : s->z;
-    const drape_real* restrict inv_mass = s->inv_mass;
-    drape_real kinetic = 0, moved = 0, not_finite = 0, fastest = 0;
-    DRAPE_SIMD_LOOP("omp simd reduction(+:kinetic, moved, not_finite) reduction(max:fastest)")
-    for (int32_t i = first; i < last; ++i) {
-        const drape_real mass = 1 / inv_mass[i];
-        const drape_real v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
-        const drape_real dx = x[i] - bx[i], dy = y[i] - by[i], dz = z[i] - bz[i];
-        kinetic += mass * v2;
-        moved += mass * (dx * dx + dy * dy + dz * dz);
-        fastest = v2 > fastest ? v2 : fastest;
-        /* x - x is 0 for a finite x and NaN otherwise. */
-        not_finite += (x[i] - x[i]) + (y[i] - y[i]) + (z[i] - z[i]) + (v2 - v2);
+    guard_view v;
+    v.x = s->x;
+    v.y = s->y;
+    v.z = s->z;
+    v.vx = s->vx;
+    v.vy = s->vy;
+    v.vz = s->vz;
+    v.bx = against_backup ? s->backup[0] : s->x;
+    v.by = against_backup ? s->backup[1] : s->y;
+    v.bz = against_backup ? s->backup[2] : s->z;
+    v.inv_mass = s->inv_mass;
+    guard_lanes sums;
+    memset(&sums, 0, sizeof sums);
+    int32_t i = first;
+    for (; i + GUARD_LANES <= last; i += GUARD_LANES) {
+        DRAPE_SIMD_LOOP("omp simd")
+        for (int lane = 0; lane < GUARD_LANES; ++lane) guard_add_node(&v, i + lane, lane, &sums);
     }
+    for (int lane = 0; i < last; ++i, ++lane) guard_add_node(&v, i, lane, &sums);
     drape_real* out = s->band_scratch + 9 * s->m * band + s->m; /* past the row the stress pass uses */
-    out[0] = kinetic;
-    out[1] = moved;
-    out[2] = fastest;
-    out[3] = not_finite;
+    out[0] = out[1] = out[2] = out[3] = 0;
+    for (int lane = 0; lane < GUARD_LANES; ++lane) {
+        out[0] += sums.kinetic[lane];
+        out[1] += sums.moved[lane];
+        out[2] = sums.fastest[lane] > out[2] ? sums.fastest[lane] : out[2];
+        out[3] += sums.not_finite[lane];
+    }
+}
+
+DRAPE_KERNEL_COPIES(sum_band, (surface * s, int32_t band, int against_backup), (s, band, against_backup))
+
+void drape_guard_sum_band(surface* s, int32_t band, int against_backup, uint32_t wide)
+{
+    DRAPE_KERNEL_RUN(wide, sum_band, (s, band, against_backup));
 }
 
 typedef struct state_sums {

@@ -21,8 +21,9 @@ void drape_guard_save_band(surface* s, int32_t band);
 void drape_guard_restore(surface* s);
 
 /// Sums one band's kinetic energy, motion (against the kept state if against_backup), speed and
-/// finiteness into its scratch; drape_guard_kinetic and drape_guard_accept read the sums.
-void drape_guard_sum_band(surface* s, int32_t band, int against_backup);
+/// finiteness into its scratch; drape_guard_kinetic and drape_guard_accept read the sums. wide
+/// non-zero runs the AVX2 copy (the same sums, src/vectorize.h).
+void drape_guard_sum_band(surface* s, int32_t band, int against_backup, uint32_t wide);
 
 /// Energies and sources measured at the start of a step, for the guard's bound.
 typedef struct guard_budget {
