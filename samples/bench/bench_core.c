@@ -126,25 +126,12 @@ static void measure_threads(drape_task_pool* pool, int32_t workers, int runs)
     bench_sheet_destroy(&many);
 }
 
-/* Which copy of the force kernels a default world runs. */
-static const char* default_kernels(void)
-{
-    bench_sheet sheet;
-    drape_world_counters counters;
-    const char* kernels = "unknown";
-    if (bench_sheet_create(&sheet, 8, 0, DRAPE_VECTORS_AUTO, NULL) &&
-        drape_world_get_counters(sheet.world, &counters) == DRAPE_OK)
-        kernels = counters.avx2_kernels ? "AVX2" : "baseline";
-    bench_sheet_destroy(&sheet);
-    return kernels;
-}
-
 int main(void)
 {
     const int32_t sizes[] = {8, 20, 50, 100, 200};
     printf("bench_core: CPU ns per node-step, median of 5 alternating runs (drape_real = %u bytes; "
            "the default vector instructions run the %s kernels)\n",
-           drape_real_size(), default_kernels());
+           drape_real_size(), drape_bench_avx2_kernels() == 1 ? "AVX2" : "baseline");
     printf("%8s %12s %16s %8s %14s %8s\n", "grid", "full model", "full, baseline", "ratio", "metric+gravity", "ratio");
     for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; ++i) {
         double ns[3];

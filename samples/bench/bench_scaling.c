@@ -372,19 +372,23 @@ int main(int argc, char** argv)
     read_machine(&mc);
     const int lanes = mc.avx2 ? 8 : 4;
     const double peak_core = 2.0 * lanes * mc.mhz * 1e-3; /* GFLOP/s */
-    /* The library is built with the same code-generation flags as this program (ARCH). */
+    /* The library is built with the same code-generation flags as this program (ARCH), and it
+     * adds an AVX2 copy of its kernels to an x86 build without AVX2, chosen at run time. */
+    const int avx2_kernels = drape_bench_avx2_kernels() == 1;
 #if defined(__AVX512F__)
     const int build_lanes = 16;
-    const char* build_isa = "AVX-512";
+    const char* build_isa = "AVX-512 (ARCH)";
 #elif defined(__AVX2__)
     const int build_lanes = 8;
-    const char* build_isa = "AVX2";
+    const char* build_isa = "AVX2 (ARCH)";
 #elif defined(__AVX__)
     const int build_lanes = 8;
-    const char* build_isa = "AVX";
+    const char* build_isa = "AVX (ARCH)";
 #else
-    const int build_lanes = 4;
-    const char* build_isa = "SSE2 (no ARCH=-march=...)";
+    const int build_lanes = avx2_kernels ? 8 : 4;
+    const char* build_isa = avx2_kernels ? "AVX2, the kernels' copy chosen at run time (rows of 16 nodes or more; the "
+                                           "build's baseline is SSE2)"
+                                         : "the build's baseline (SSE2 on x86-64)";
 #endif
 
     printf("bench_scaling: ns per node-step (CPU time), median of %d runs of %ld node-steps each (%ld by effect set)%s; "
