@@ -11,6 +11,7 @@
 #define HALF_MAX 65504.0
 /* Slack for values that are in range but for rounding (components of a unit vector). */
 #define RANGE_SLACK 1e-9
+#define FLOAT32_BLOCK 64
 
 /* value clamped to [lowest, highest], NaN to 0; *clamped counts NaN and values out of range by more
  * than the slack. Free of branches, so that the loops around it vectorise. */
@@ -29,16 +30,46 @@ static inline int32_t round_to_int(double value)
     return value >= 0.0 ? (int32_t)(value + 0.5) : -(int32_t)(-value + 0.5);
 }
 
+/* FLOAT32 in blocks: the conversions first, in a loop that vectorises. A float below FLT_MAX in
+ * magnitude comes from a double below it, which clamping leaves alone and does not count, so such
+ * a block is stored as converted; a block that reaches FLT_MAX (or holds a NaN) is redone value by
+ * value with the clamp. */
+static void encode_float32(const double* values, double sign, size_t count, unsigned char* out, size_t stride,
+                           uint32_t* clamped)
+{
+    float converted[FLOAT32_BLOCK];
+    for (size_t begin = 0; begin < count; begin += FLOAT32_BLOCK) {
+        size_t block = count - begin < FLOAT32_BLOCK ? count - begin : FLOAT32_BLOCK;
+        const double* in = values + begin;
+        unsigned char* at = out + begin * stride;
+        for (size_t i = 0; i < block; ++i) {
+            converted[i] = (float)(in[i] * sign);
+        }
+        /* (bits & 0x7fffffff) >= 0x7f7fffff (FLT_MAX) sets bit 31 of the sum. */
+        uint32_t reach = 0;
+        for (size_t i = 0; i < block; ++i) {
+            uint32_t bits;
+            memcpy(&bits, &converted[i], sizeof bits);
+            reach |= (bits & 0x7fffffffu) + 0x00800001u;
+        }
+        if ((reach & 0x80000000u) != 0u) {
+            for (size_t i = 0; i < block; ++i) {
+                converted[i] = (float)clamp_counted(in[i] * sign, -(double)FLT_MAX, (double)FLT_MAX, clamped);
+            }
+        }
+        for (size_t i = 0; i < block; ++i) {
+            memcpy(at + i * stride, &converted[i], sizeof converted[i]);
+        }
+    }
+}
+
 void drape_vx_encode(uint32_t format, const double* values, double sign, size_t count, unsigned char* out,
                      size_t stride, uint32_t* clamped)
 {
     uint32_t over = 0;
     switch (format) {
     case DRAPE_VERTEX_FORMAT_FLOAT32:
-        for (size_t i = 0; i < count; ++i) {
-            float f = (float)clamp_counted(values[i] * sign, -(double)FLT_MAX, (double)FLT_MAX, &over);
-            memcpy(out + i * stride, &f, sizeof f);
-        }
+        encode_float32(values, sign, count, out, stride, &over);
         break;
     case DRAPE_VERTEX_FORMAT_FLOAT16:
         for (size_t i = 0; i < count; ++i) {
@@ -82,11 +113,19 @@ void drape_vx_encode_constant(uint32_t format, double value, size_t count, unsig
     unsigned char bytes[4];
     uint32_t over = 0;
     drape_vx_encode(format, &value, 1.0, 1u, bytes, 0u, &over);
-    size_t size = format == DRAPE_VERTEX_FORMAT_FLOAT32 ? 4u
-                  : (format == DRAPE_VERTEX_FORMAT_SNORM8 || format == DRAPE_VERTEX_FORMAT_UNORM8) ? 1u
-                                                                                                   : 2u;
-    for (size_t i = 0; i < count; ++i) {
-        memcpy(out + i * stride, bytes, size);
+    /* One loop per size, so that each copy is a plain store. */
+    if (format == DRAPE_VERTEX_FORMAT_FLOAT32) {
+        for (size_t i = 0; i < count; ++i) {
+            memcpy(out + i * stride, bytes, 4u);
+        }
+    } else if (format == DRAPE_VERTEX_FORMAT_SNORM8 || format == DRAPE_VERTEX_FORMAT_UNORM8) {
+        for (size_t i = 0; i < count; ++i) {
+            out[i * stride] = bytes[0];
+        }
+    } else {
+        for (size_t i = 0; i < count; ++i) {
+            memcpy(out + i * stride, bytes, 2u);
+        }
     }
     *clamped += over * (uint32_t)count;
 }

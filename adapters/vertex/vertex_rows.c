@@ -1,10 +1,11 @@
 /* drape vertex adapter: the row writer. Smooth normals that agree with the emitted triangles,
  * tangents along x1, and every attribute in the engine's space and formats.
  *
- * A row is handled in chunks of up to CHUNK nodes, in structure-of-arrays form: the positions of
- * the row and its two neighbours, the area vectors of the quads on either side, then the frames,
- * then one attribute component at a time into the vertex buffer. Each pass is a plain loop of
- * independent iterations that the compiler vectorises; a node whose normal or tangent does not
+ * The grid is handled in chunks of up to CHUNK columns, each walked up its rows in
+ * structure-of-arrays form: a ring of three position rows (below, at and above the current one),
+ * the corner shares of the quads between them (each quad computed once, for both of its rows), the
+ * frames, then one attribute component at a time into the vertex buffer. Each pass is a plain loop
+ * of independent iterations that the compiler vectorises; a node whose normal or tangent does not
  * take the common path (a degenerate or extreme neighbourhood) is redone by the scalar code that
  * handles every case. The arithmetic on each value, and its order, is that of the per-node
  * definition, so the bytes do not depend on the chunking. */
@@ -23,21 +24,37 @@
 #define VERTEX_INLINE inline
 #endif
 
-/* One chunk: nodes [k0, k0 + count) of row l. */
+/* VERTEX_SIMD_LOOP: the loop's iterations are independent (OpenMP's simd pragma, which needs no
+ * OpenMP runtime; the build passes -fopenmp-simd and defines DRAPE_SIMD_PRAGMAS, as for the core).
+ * The loops read and write many arrays of the chunk, more than GCC checks for overlap at run time,
+ * so without it they stay scalar; the results are the same either way. */
+#if defined(DRAPE_SIMD_PRAGMAS)
+#define VERTEX_SIMD_LOOP _Pragma("omp simd")
+#else
+#define VERTEX_SIMD_LOOP
+#endif
+
+/* One grid row of a chunk at columns k0 - 1 .. k0 + count (clamped to the grid), as
+ * [axis][column - k0 + 1]; non-finite coordinates read as 0. */
+typedef double row_values[3][CHUNK + 2];
+/* One corner share (a doubled area vector, see quad_shares()) of quads k0 - 1 + j, as [axis][j];
+ * 0 for quads outside the grid. */
+typedef double quad_values[3][CHUNK + 1];
+
+/* The state of one chunk at grid row l. */
 typedef struct row_chunk {
-    /* Positions of rows l - 1, l, l + 1 (clamped to the grid) at columns k0 - 1 .. k0 + count
-     * (clamped), as p[row][axis][column - k0 + 1]; non-finite coordinates read as 0. */
-    double p[3][3][CHUNK + 2];
-    /* Doubled area vectors of quads (k0 - 1 + j, l - 1) towards their corners 01 and 11, and of quads
-     * (k0 - 1 + j, l) towards their corners 00 and 10, as [axis][j]; 0 for quads outside the grid. */
-    double lower01[3][CHUNK + 1];
-    double lower11[3][CHUNK + 1];
-    double upper00[3][CHUNK + 1];
-    double upper10[3][CHUNK + 1];
-    /* Unit normal and tangent in drape space; slow[i] marks the nodes the scalar path redoes. */
+    row_values rows[3];          /* ring of rows l - 1, l, l + 1 (clamped); see row_slot */
+    uint32_t row_nonfinite[3];   /* non-finite coordinates among each slot's own nodes */
+    quad_values share00;         /* quad row l towards its corners 00 and 10 (on row l) */
+    quad_values share10;
+    quad_values share01[2];      /* quad rows l - 1 and l towards their corners 01 and 11, a ring */
+    quad_values share11[2];
+    /* Unit normal and tangent in drape space, and the squared lengths they were normalised from
+     * (outside the common range, the scalar path redoes the node). */
     double normal[3][CHUNK];
     double tangent[3][CHUNK];
-    unsigned char slow[CHUNK];
+    double normal_square[CHUNK];
+    double tangent_square[CHUNK];
     /* One attribute in engine space, as [component][i]; the colours (RGBA) kept for both copies. */
     double engine[4][CHUNK];
     double color[4][CHUNK];
@@ -50,26 +67,29 @@ static inline double finite_or_zero(double value)
     return fabs(value) <= DBL_MAX ? value : 0.0;
 }
 
-/* Fills p[slot] with row `row` at columns k0 - 1 .. k0 + count, clamped to [0, m - 1]. Returns the
+/* Fills out with row `row` at columns k0 - 1 .. k0 + count, clamped to [0, m - 1]. Returns the
  * number of non-finite coordinates among the chunk's own nodes (not the clamped neighbours). */
-static uint32_t load_row(row_chunk* chunk, int slot, const drape_real* positions, int32_t m, int32_t row,
-                         int32_t k0, size_t count)
+static uint32_t load_row(row_values* out, const drape_real* positions, int32_t m, int32_t row, int32_t k0,
+                         size_t count)
 {
     const drape_real* base = positions + 3u * (size_t)m * (size_t)row;
-    double* restrict x = chunk->p[slot][0];
-    double* restrict y = chunk->p[slot][1];
-    double* restrict z = chunk->p[slot][2];
+    double* restrict x = (*out)[0];
+    double* restrict y = (*out)[1];
+    double* restrict z = (*out)[2];
     const drape_real* own = base + 3u * (size_t)k0;
-    uint32_t nonfinite = 0;
     for (size_t i = 0; i < count; ++i) {
-        double cx = (double)own[3u * i];
-        double cy = (double)own[3u * i + 1u];
-        double cz = (double)own[3u * i + 2u];
-        nonfinite += (uint32_t)!(fabs(cx) <= DBL_MAX) + (uint32_t)!(fabs(cy) <= DBL_MAX) +
-                     (uint32_t)!(fabs(cz) <= DBL_MAX);
-        x[i + 1u] = finite_or_zero(cx);
-        y[i + 1u] = finite_or_zero(cy);
-        z[i + 1u] = finite_or_zero(cz);
+        x[i + 1u] = (double)own[3u * i];
+        y[i + 1u] = (double)own[3u * i + 1u];
+        z[i + 1u] = (double)own[3u * i + 2u];
+    }
+    /* 64-bit counters, the width of the comparison masks, so that this loop vectorises too. */
+    uint64_t nonfinite = 0;
+    for (size_t i = 1; i <= count; ++i) {
+        nonfinite += (uint64_t)!(fabs(x[i]) <= DBL_MAX) + (uint64_t)!(fabs(y[i]) <= DBL_MAX) +
+                     (uint64_t)!(fabs(z[i]) <= DBL_MAX);
+        x[i] = finite_or_zero(x[i]);
+        y[i] = finite_or_zero(y[i]);
+        z[i] = finite_or_zero(z[i]);
     }
     size_t before = (size_t)(k0 > 0 ? k0 - 1 : 0);
     size_t after = (size_t)k0 + count < (size_t)m ? (size_t)k0 + count : (size_t)m - 1u;
@@ -79,7 +99,7 @@ static uint32_t load_row(row_chunk* chunk, int slot, const drape_real* positions
     x[count + 1u] = finite_or_zero((double)base[3u * after]);
     y[count + 1u] = finite_or_zero((double)base[3u * after + 1u]);
     z[count + 1u] = finite_or_zero((double)base[3u * after + 2u]);
-    return nonfinite;
+    return (uint32_t)nonfinite;
 }
 
 /* ---- Quads ---------------------------------------------------------------------------------- */
@@ -90,74 +110,96 @@ static uint32_t load_row(row_chunk* chunk, int slot, const drape_real* positions
  * is the cross product of the diagonals D = (p11 - p00) x (p01 - p10).
  *   forward (00, 10, 11) + (00, 11, 01): 00, 11: D; 10: (p10 - p00) x (p11 - p00); 01: (p11 - p00) x (p01 - p00)
  *   backward (00, 10, 01) + (10, 11, 01): 10, 01: D; 00: (p10 - p00) x (p01 - p00); 11: (p11 - p10) x (p01 - p10)
- * quad_shares() computes the shares of the two corners on one row of the quad, for quads
- * j = 0 .. quads - 1 whose corner 00 is p0[.][j] and corner 01 is p1[.][j]; top selects the corners
- * on the quad's row 1 (01, 11) instead of its row 0 (00, 10). */
-static VERTEX_INLINE void quad_shares(double (*restrict left)[CHUNK + 1], double (*restrict right)[CHUNK + 1],
-                                      const double (*p0)[CHUNK + 2], const double (*p1)[CHUNK + 2], size_t quads,
-                                      int32_t diagonal, int32_t qk0, int32_t ql, int top)
+ * quad_shares() computes the four shares of quads j = 0 .. quads - 1 of quad row ql, between the
+ * grid rows r0 (corners 00, 10 at j, j + 1) and r1 (01, 11). */
+static VERTEX_INLINE void quad_shares(row_values* r0, row_values* r1, size_t quads, int32_t diagonal,
+                                      int32_t qk0, int32_t ql, quad_values* s00, quad_values* s10, quad_values* s01,
+                                      quad_values* s11)
 {
+    const double* x0 = (*r0)[0];
+    const double* y0 = (*r0)[1];
+    const double* z0 = (*r0)[2];
+    const double* x1 = (*r1)[0];
+    const double* y1 = (*r1)[1];
+    const double* z1 = (*r1)[2];
+    double* restrict s00x = (*s00)[0];
+    double* restrict s00y = (*s00)[1];
+    double* restrict s00z = (*s00)[2];
+    double* restrict s10x = (*s10)[0];
+    double* restrict s10y = (*s10)[1];
+    double* restrict s10z = (*s10)[2];
+    double* restrict s01x = (*s01)[0];
+    double* restrict s01y = (*s01)[1];
+    double* restrict s01z = (*s01)[2];
+    double* restrict s11x = (*s11)[0];
+    double* restrict s11y = (*s11)[1];
+    double* restrict s11z = (*s11)[2];
+    VERTEX_SIMD_LOOP
     for (size_t j = 0; j < quads; ++j) {
-        double p00x = p0[0][j], p00y = p0[1][j], p00z = p0[2][j];
-        double p10x = p0[0][j + 1u], p10y = p0[1][j + 1u], p10z = p0[2][j + 1u];
-        double p01x = p1[0][j], p01y = p1[1][j], p01z = p1[2][j];
-        double p11x = p1[0][j + 1u], p11y = p1[1][j + 1u], p11z = p1[2][j + 1u];
-        /* e = p11 - p00 and f = p01 - p10, the diagonals. */
+        double p00x = x0[j], p00y = y0[j], p00z = z0[j];
+        double p10x = x0[j + 1u], p10y = y0[j + 1u], p10z = z0[j + 1u];
+        double p01x = x1[j], p01y = y1[j], p01z = z1[j];
+        double p11x = x1[j + 1u], p11y = y1[j + 1u], p11z = z1[j + 1u];
+        /* e = p11 - p00 and f = p01 - p10 (the diagonals), g = p10 - p00, h = p01 - p00. */
         double ex = p11x - p00x, ey = p11y - p00y, ez = p11z - p00z;
         double fx = p01x - p10x, fy = p01y - p10y, fz = p01z - p10z;
+        double gx = p10x - p00x, gy = p10y - p00y, gz = p10z - p00z;
+        double hx = p01x - p00x, hy = p01y - p00y, hz = p01z - p00z;
         double dx = ey * fz - ez * fy, dy = ez * fx - ex * fz, dz = ex * fy - ey * fx;
-        /* The other triangle's share: forward and backward, with the edges a, b of its cross product a x b. */
-        double ax, ay, az, bx, by, bz;
         int forward = drape_vx_quad_forward(diagonal, qk0 + (int32_t)j, ql);
-        if (top) {
-            /* forward 01: (p11 - p00) x (p01 - p00); backward 11: (p11 - p10) x (p01 - p10). */
-            ax = forward ? ex : p11x - p10x;
-            ay = forward ? ey : p11y - p10y;
-            az = forward ? ez : p11z - p10z;
-            bx = forward ? p01x - p00x : fx;
-            by = forward ? p01y - p00y : fy;
-            bz = forward ? p01z - p00z : fz;
-        } else {
-            /* forward 10: (p10 - p00) x (p11 - p00); backward 00: (p10 - p00) x (p01 - p00). */
-            ax = p10x - p00x;
-            ay = p10y - p00y;
-            az = p10z - p00z;
-            bx = forward ? ex : p01x - p00x;
-            by = forward ? ey : p01y - p00y;
-            bz = forward ? ez : p01z - p00z;
-        }
-        double ox = ay * bz - az * by, oy = az * bx - ax * bz, oz = ax * by - ay * bx;
-        /* Row 1: left = 01, right = 11; row 0: left = 00, right = 10. D goes to 11 and 00 when forward. */
-        int d_right = top ? forward : !forward;
-        left[0][j] = d_right ? ox : dx;
-        left[1][j] = d_right ? oy : dy;
-        left[2][j] = d_right ? oz : dz;
-        right[0][j] = d_right ? dx : ox;
-        right[1][j] = d_right ? dy : oy;
-        right[2][j] = d_right ? dz : oz;
+        /* The share of the corner off the diagonal on row 0 (forward 10: g x e; backward 00: g x h)
+         * and on row 1 (forward 01: e x h; backward 11: (p11 - p10) x f). */
+        double bx = forward ? ex : hx, by = forward ? ey : hy, bz = forward ? ez : hz;
+        double lower_x = gy * bz - gz * by, lower_y = gz * bx - gx * bz, lower_z = gx * by - gy * bx;
+        double ax = forward ? ex : p11x - p10x, ay = forward ? ey : p11y - p10y, az = forward ? ez : p11z - p10z;
+        double cx = forward ? hx : fx, cy = forward ? hy : fy, cz = forward ? hz : fz;
+        double upper_x = ay * cz - az * cy, upper_y = az * cx - ax * cz, upper_z = ax * cy - ay * cx;
+        s00x[j] = forward ? dx : lower_x;
+        s00y[j] = forward ? dy : lower_y;
+        s00z[j] = forward ? dz : lower_z;
+        s10x[j] = forward ? lower_x : dx;
+        s10y[j] = forward ? lower_y : dy;
+        s10z[j] = forward ? lower_z : dz;
+        s01x[j] = forward ? upper_x : dx;
+        s01y[j] = forward ? upper_y : dy;
+        s01z[j] = forward ? upper_z : dz;
+        s11x[j] = forward ? dx : upper_x;
+        s11y[j] = forward ? dy : upper_y;
+        s11z[j] = forward ? dz : upper_z;
     }
 }
 
-/* The shares of quad row ql towards node row ql + 1 (top: 01, 11) or ql (00, 10), with one
- * specialised copy per diagonal mode so that the choice leaves the loop. */
-static void quad_row(double (*left)[CHUNK + 1], double (*right)[CHUNK + 1], const double (*p0)[CHUNK + 2],
-                     const double (*p1)[CHUNK + 2], size_t quads, int32_t diagonal, int32_t qk0, int32_t ql, int top)
-{
-    if (diagonal == DRAPE_VERTEX_DIAGONAL_FORWARD) {
-        quad_shares(left, right, p0, p1, quads, DRAPE_VERTEX_DIAGONAL_FORWARD, qk0, ql, top);
-    } else if (diagonal == DRAPE_VERTEX_DIAGONAL_BACKWARD) {
-        quad_shares(left, right, p0, p1, quads, DRAPE_VERTEX_DIAGONAL_BACKWARD, qk0, ql, top);
-    } else {
-        quad_shares(left, right, p0, p1, quads, DRAPE_VERTEX_DIAGONAL_ALTERNATE, qk0, ql, top);
-    }
-}
-
-static void zero_shares(double (*share)[CHUNK + 1], size_t j_begin, size_t j_end)
+static void zero_shares(quad_values* share, size_t j_begin, size_t j_end)
 {
     for (int a = 0; a < 3; ++a) {
         for (size_t j = j_begin; j < j_end; ++j) {
-            share[a][j] = 0.0;
+            (*share)[a][j] = 0.0;
         }
+    }
+}
+
+/* The shares of quad row ql (between grid rows r0 = ql and r1 = ql + 1) for the chunk's quads
+ * k0 - 1 .. k0 + count - 1, with those outside the grid set to 0; one specialised copy of the loop
+ * per diagonal mode so that the choice leaves it. */
+static void quad_row(row_values* r0, row_values* r1, int32_t m, int32_t k0, size_t count,
+                     int32_t diagonal, int32_t ql, quad_values* s00, quad_values* s10, quad_values* s01,
+                     quad_values* s11)
+{
+    size_t quads = count + 1u;
+    if (diagonal == DRAPE_VERTEX_DIAGONAL_FORWARD) {
+        quad_shares(r0, r1, quads, DRAPE_VERTEX_DIAGONAL_FORWARD, k0 - 1, ql, s00, s10, s01, s11);
+    } else if (diagonal == DRAPE_VERTEX_DIAGONAL_BACKWARD) {
+        quad_shares(r0, r1, quads, DRAPE_VERTEX_DIAGONAL_BACKWARD, k0 - 1, ql, s00, s10, s01, s11);
+    } else {
+        quad_shares(r0, r1, quads, DRAPE_VERTEX_DIAGONAL_ALTERNATE, k0 - 1, ql, s00, s10, s01, s11);
+    }
+    /* Quad k0 - 1 is outside when k0 = 0, quad k0 + count - 1 when the chunk ends at column m - 1. */
+    size_t j_begin = k0 == 0 ? 1u : 0u;
+    size_t j_end = (size_t)k0 + count == (size_t)m ? count : quads;
+    quad_values* shares[4] = {s00, s10, s01, s11};
+    for (int c = 0; c < 4; ++c) {
+        zero_shares(shares[c], 0u, j_begin);
+        zero_shares(shares[c], j_end, quads);
     }
 }
 
@@ -266,29 +308,59 @@ static int frame_any_case(vec3 normal, vec3 along_k, vec3 along_l, vec3* normal_
     return fallback;
 }
 
-/* The sum of node i's four quad shares, lower row first, left quad first; a quad outside the grid
- * adds +0, which changes nothing, since the sum starts at +0 and so is never -0. */
-static inline double share_sum(const row_chunk* chunk, int a, size_t i)
+/* What the frames of a chunk's row l are made of (read only; plain pointers, since C99 has no
+ * implicit conversion to pointers to const arrays). */
+typedef struct frame_inputs {
+    row_values* below;  /* row l - 1 (clamped) */
+    row_values* at;     /* row l */
+    row_values* above;  /* row l + 1 (clamped) */
+    quad_values* lower01; /* quad row l - 1 towards its corners 01 and 11, on row l */
+    quad_values* lower11;
+    quad_values* upper00; /* quad row l towards its corners 00 and 10, on row l */
+    quad_values* upper10;
+} frame_inputs;
+
+/* The sum of node i's four quad shares along axis a, lower row first, left quad first; a quad
+ * outside the grid adds +0, which changes nothing, since the sum starts at +0 and so is never -0. */
+static inline double share_sum(const frame_inputs* in, int a, size_t i)
 {
-    return 0.0 + chunk->lower11[a][i] + chunk->lower01[a][i + 1u] + chunk->upper10[a][i] + chunk->upper00[a][i + 1u];
+    return 0.0 + (*in->lower11)[a][i] + (*in->lower01)[a][i + 1u] + (*in->upper10)[a][i] + (*in->upper00)[a][i + 1u];
 }
 
-/* Normals and tangents of the chunk's nodes; returns the number of fallback frames. */
-static uint32_t chunk_frames(row_chunk* chunk, size_t count)
+/* Normals and tangents of the chunk's nodes on row l; returns the number of fallback frames. The
+ * common path reads through plain pointers, which GCC vectorises where it does not the arrays. */
+static uint32_t chunk_frames(row_chunk* chunk, const frame_inputs* in, size_t count)
 {
-    const double (*p)[3][CHUNK + 2] = (const double (*)[3][CHUNK + 2])chunk->p;
+    const double* kx = (*in->at)[0];
+    const double* ky = (*in->at)[1];
+    const double* kz = (*in->at)[2];
+    const double* l11x = (*in->lower11)[0];
+    const double* l11y = (*in->lower11)[1];
+    const double* l11z = (*in->lower11)[2];
+    const double* l01x = (*in->lower01)[0] + 1;
+    const double* l01y = (*in->lower01)[1] + 1;
+    const double* l01z = (*in->lower01)[2] + 1;
+    const double* u10x = (*in->upper10)[0];
+    const double* u10y = (*in->upper10)[1];
+    const double* u10z = (*in->upper10)[2];
+    const double* u00x = (*in->upper00)[0] + 1;
+    const double* u00y = (*in->upper00)[1] + 1;
+    const double* u00z = (*in->upper00)[2] + 1;
     double* restrict nx_out = chunk->normal[0];
     double* restrict ny_out = chunk->normal[1];
     double* restrict nz_out = chunk->normal[2];
     double* restrict tx_out = chunk->tangent[0];
     double* restrict ty_out = chunk->tangent[1];
     double* restrict tz_out = chunk->tangent[2];
-    unsigned char* restrict slow = chunk->slow;
+    double* restrict normal_squares = chunk->normal_square;
+    double* restrict tangent_squares = chunk->tangent_square;
+    VERTEX_SIMD_LOOP
     for (size_t i = 0; i < count; ++i) {
-        double nx = share_sum(chunk, 0, i), ny = share_sum(chunk, 1, i), nz = share_sum(chunk, 2, i);
-        double ax = p[1][0][i + 2u] - p[1][0][i];
-        double ay = p[1][1][i + 2u] - p[1][1][i];
-        double az = p[1][2][i + 2u] - p[1][2][i];
+        /* As share_sum(). */
+        double nx = 0.0 + l11x[i] + l01x[i] + u10x[i] + u00x[i];
+        double ny = 0.0 + l11y[i] + l01y[i] + u10y[i] + u00y[i];
+        double nz = 0.0 + l11z[i] + l01z[i] + u10z[i] + u00z[i];
+        double ax = kx[i + 2u] - kx[i], ay = ky[i + 2u] - ky[i], az = kz[i + 2u] - kz[i];
         double normal_square = nx * nx + ny * ny + nz * nz;
         double normal_scale = 1.0 / sqrt(normal_square);
         nx = nx * normal_scale;
@@ -304,16 +376,17 @@ static uint32_t chunk_frames(row_chunk* chunk, size_t count)
         tx_out[i] = tx * tangent_scale;
         ty_out[i] = ty * tangent_scale;
         tz_out[i] = tz * tangent_scale;
-        slow[i] = (unsigned char)!(square_in_range(normal_square) & square_in_range(tangent_square));
+        normal_squares[i] = normal_square;
+        tangent_squares[i] = tangent_square;
     }
     uint32_t fallbacks = 0;
     for (size_t i = 0; i < count; ++i) {
-        if (slow[i]) {
-            vec3 sum = vec3_make(share_sum(chunk, 0, i), share_sum(chunk, 1, i), share_sum(chunk, 2, i));
-            vec3 along_k = vec3_make(p[1][0][i + 2u] - p[1][0][i], p[1][1][i + 2u] - p[1][1][i],
-                                     p[1][2][i + 2u] - p[1][2][i]);
-            vec3 along_l = vec3_make(p[2][0][i + 1u] - p[0][0][i + 1u], p[2][1][i + 1u] - p[0][1][i + 1u],
-                                     p[2][2][i + 1u] - p[0][2][i + 1u]);
+        if (!square_in_range(normal_squares[i]) || !square_in_range(tangent_squares[i])) {
+            vec3 sum = vec3_make(share_sum(in, 0, i), share_sum(in, 1, i), share_sum(in, 2, i));
+            vec3 along_k = vec3_make(kx[i + 2u] - kx[i], ky[i + 2u] - ky[i], kz[i + 2u] - kz[i]);
+            vec3 along_l = vec3_make((*in->above)[0][i + 1u] - (*in->below)[0][i + 1u],
+                                     (*in->above)[1][i + 1u] - (*in->below)[1][i + 1u],
+                                     (*in->above)[2][i + 1u] - (*in->below)[2][i + 1u]);
             vec3 normal, tangent;
             fallbacks += (uint32_t)frame_any_case(sum, along_k, along_l, &normal, &tangent);
             chunk->normal[0][i] = normal.x;
@@ -365,8 +438,8 @@ static void put_attribute(const vertex_attr* attr, const row_chunk* chunk, size_
 
 /* Writes nodes [k0, k0 + count) of row l, whose frames are in chunk (when the plan needs them).
  * first is the first vertex of node [k0, l]. */
-static void chunk_output(const vertex_plan* plan, row_chunk* chunk, const drape_real* colors, int32_t k0,
-                         int32_t l, double v, size_t count, unsigned char* first, vertex_counts* counts)
+static void chunk_output(const vertex_plan* plan, row_chunk* chunk, row_values* at, const drape_real* colors,
+                         int32_t k0, int32_t l, double v, size_t count, unsigned char* first, vertex_counts* counts)
 {
     const vertex_attr* attr = plan->attr;
     size_t vertex_stride = (size_t)plan->stride * plan->copies;
@@ -375,7 +448,7 @@ static void chunk_output(const vertex_plan* plan, row_chunk* chunk, const drape_
         /* The back copy faces the other way: normal negated, tangent w (handedness) negated. */
         double back = copy == 1u ? -1.0 : 1.0;
         if (attr[ATTR_POSITION].format) {
-            const double* const drape[3] = {chunk->p[1][0] + 1, chunk->p[1][1] + 1, chunk->p[1][2] + 1};
+            const double* const drape[3] = {(*at)[0] + 1, (*at)[1] + 1, (*at)[2] + 1};
             to_engine(chunk, plan, drape, plan->unit_scale, count);
             put_attribute(&attr[ATTR_POSITION], chunk, count, out, vertex_stride, 1.0, 0u, 1.0, &counts->clamped);
         }
@@ -441,49 +514,69 @@ void drape_vx_write_rows(const vertex_plan* plan, const drape_real* positions, c
     int32_t m = plan->m;
     int32_t n = plan->n;
     double v_step = plan->uv_scale[1] / (double)(n - 1);
-    for (int32_t l = row_begin; l < row_end; ++l) {
-        double v = plan->uv_offset[1] + v_step * (double)l;
-        if (plan->uv_top_left) {
-            v = 1.0 - v;
+    if (row_begin >= row_end) {
+        return;
+    }
+    for (int32_t k0 = 0; k0 < m; k0 += CHUNK) {
+        size_t count = (size_t)(m - k0 < CHUNK ? m - k0 : CHUNK);
+        /* Ring slots of the rows below, at and above row l, and of the quad rows below and above. */
+        int below = 0, at = 1, above = 2;
+        int lower = 0;
+        chunk.row_nonfinite[at] = load_row(&chunk.rows[at], positions, m, row_begin, k0, count);
+        if (plan->needs_frame) {
+            (void)load_row(&chunk.rows[below], positions, m, row_begin > 0 ? row_begin - 1 : 0, k0, count);
+            chunk.row_nonfinite[above] = load_row(&chunk.rows[above], positions, m,
+                                                  row_begin + 1 < n ? row_begin + 1 : n - 1, k0, count);
+            if (row_begin > 0) {
+                /* Only its shares towards row_begin are used; share00 and share10 are overwritten below. */
+                quad_row(&chunk.rows[below], &chunk.rows[at], m, k0, count, plan->diagonal, row_begin - 1,
+                         &chunk.share00, &chunk.share10, &chunk.share01[lower], &chunk.share11[lower]);
+            } else {
+                zero_shares(&chunk.share01[lower], 0u, count + 1u);
+                zero_shares(&chunk.share11[lower], 0u, count + 1u);
+            }
         }
-        int32_t below = l > 0 ? l - 1 : 0;
-        int32_t above = l + 1 < n ? l + 1 : n - 1;
-        for (int32_t k0 = 0; k0 < m; k0 += CHUNK) {
-            size_t count = (size_t)(m - k0 < CHUNK ? m - k0 : CHUNK);
-            counts->nonfinite += load_row(&chunk, 1, positions, m, l, k0, count);
+        for (int32_t l = row_begin; l < row_end; ++l) {
+            if (l > row_begin) {
+                /* Slide the ring up one row: the old row below takes row l + 1. */
+                int free_slot = below;
+                below = at;
+                at = above;
+                above = free_slot;
+                lower ^= 1;
+                if (plan->needs_frame) {
+                    chunk.row_nonfinite[above] = load_row(&chunk.rows[above], positions, m, l + 1 < n ? l + 1 : n - 1,
+                                                          k0, count);
+                } else {
+                    chunk.row_nonfinite[at] = load_row(&chunk.rows[at], positions, m, l, k0, count);
+                }
+            }
+            counts->nonfinite += chunk.row_nonfinite[at];
             if (plan->needs_frame) {
-                (void)load_row(&chunk, 0, positions, m, below, k0, count);
-                (void)load_row(&chunk, 2, positions, m, above, k0, count);
-                const double (*p)[3][CHUNK + 2] = (const double (*)[3][CHUNK + 2])chunk.p;
-                /* Quads k0 - 1 + j for j = 0 .. count; those left of column 0 or right of column m - 2 are 0. */
-                size_t quads = count + 1u;
-                size_t j_begin = k0 == 0 ? 1u : 0u;
-                size_t j_end = (size_t)k0 + count == (size_t)m ? count : quads;
-                if (l > 0) {
-                    quad_row(chunk.lower01, chunk.lower11, p[0], p[1], quads, plan->diagonal, k0 - 1, l - 1, 1);
-                    zero_shares(chunk.lower01, 0u, j_begin);
-                    zero_shares(chunk.lower01, j_end, quads);
-                    zero_shares(chunk.lower11, 0u, j_begin);
-                    zero_shares(chunk.lower11, j_end, quads);
-                } else {
-                    zero_shares(chunk.lower01, 0u, quads);
-                    zero_shares(chunk.lower11, 0u, quads);
-                }
                 if (l < n - 1) {
-                    quad_row(chunk.upper00, chunk.upper10, p[1], p[2], quads, plan->diagonal, k0 - 1, l, 0);
-                    zero_shares(chunk.upper00, 0u, j_begin);
-                    zero_shares(chunk.upper00, j_end, quads);
-                    zero_shares(chunk.upper10, 0u, j_begin);
-                    zero_shares(chunk.upper10, j_end, quads);
+                    quad_row(&chunk.rows[at], &chunk.rows[above], m, k0, count, plan->diagonal, l, &chunk.share00,
+                             &chunk.share10, &chunk.share01[lower ^ 1], &chunk.share11[lower ^ 1]);
                 } else {
-                    zero_shares(chunk.upper00, 0u, quads);
-                    zero_shares(chunk.upper10, 0u, quads);
+                    zero_shares(&chunk.share00, 0u, count + 1u);
+                    zero_shares(&chunk.share10, 0u, count + 1u);
                 }
-                counts->fallbacks += chunk_frames(&chunk, count);
+                frame_inputs in;
+                in.below = &chunk.rows[below];
+                in.at = &chunk.rows[at];
+                in.above = &chunk.rows[above];
+                in.lower01 = &chunk.share01[lower];
+                in.lower11 = &chunk.share11[lower];
+                in.upper00 = &chunk.share00;
+                in.upper10 = &chunk.share10;
+                counts->fallbacks += chunk_frames(&chunk, &in, count);
+            }
+            double v = plan->uv_offset[1] + v_step * (double)l;
+            if (plan->uv_top_left) {
+                v = 1.0 - v;
             }
             size_t node = (size_t)k0 + (size_t)m * (size_t)l;
-            unsigned char* first = vertices + node * plan->copies * plan->stride;
-            chunk_output(plan, &chunk, colors, k0, l, v, count, first, counts);
+            chunk_output(plan, &chunk, &chunk.rows[at], colors, k0, l, v, count,
+                         vertices + node * plan->copies * plan->stride, counts);
         }
     }
 }
