@@ -69,7 +69,7 @@ static inline double finite_or_zero(double value)
 
 /* Fills out with row `row` at columns k0 - 1 .. k0 + count, clamped to [0, m - 1]. Returns the
  * number of non-finite coordinates among the chunk's own nodes (not the clamped neighbours). */
-static uint32_t load_row(row_values* out, const drape_real* positions, int32_t m, int32_t row, int32_t k0,
+static VERTEX_INLINE uint32_t load_row(row_values* out, const drape_real* positions, int32_t m, int32_t row, int32_t k0,
                          size_t count)
 {
     const drape_real* base = positions + 3u * (size_t)m * (size_t)row;
@@ -169,7 +169,7 @@ static VERTEX_INLINE void quad_shares(row_values* r0, row_values* r1, size_t qua
     }
 }
 
-static void zero_shares(quad_values* share, size_t j_begin, size_t j_end)
+static VERTEX_INLINE void zero_shares(quad_values* share, size_t j_begin, size_t j_end)
 {
     for (int a = 0; a < 3; ++a) {
         for (size_t j = j_begin; j < j_end; ++j) {
@@ -181,9 +181,9 @@ static void zero_shares(quad_values* share, size_t j_begin, size_t j_end)
 /* The shares of quad row ql (between grid rows r0 = ql and r1 = ql + 1) for the chunk's quads
  * k0 - 1 .. k0 + count - 1, with those outside the grid set to 0; one specialised copy of the loop
  * per diagonal mode so that the choice leaves it. */
-static void quad_row(row_values* r0, row_values* r1, int32_t m, int32_t k0, size_t count,
-                     int32_t diagonal, int32_t ql, quad_values* s00, quad_values* s10, quad_values* s01,
-                     quad_values* s11)
+static VERTEX_INLINE void quad_row(row_values* r0, row_values* r1, int32_t m, int32_t k0, size_t count,
+                                   int32_t diagonal, int32_t ql, quad_values* s00, quad_values* s10,
+                                   quad_values* s01, quad_values* s11)
 {
     size_t quads = count + 1u;
     if (diagonal == DRAPE_VERTEX_DIAGONAL_FORWARD) {
@@ -308,8 +308,8 @@ static int frame_any_case(vec3 normal, vec3 along_k, vec3 along_l, vec3* normal_
     return fallback;
 }
 
-/* What the frames of a chunk's row l are made of (read only; plain pointers, since C99 has no
- * implicit conversion to pointers to const arrays). */
+/* What the frames of a chunk's row l are made of, from the ring's slots (read only; plain pointers,
+ * since C99 has no implicit conversion to pointers to const arrays). */
 typedef struct frame_inputs {
     row_values* below;  /* row l - 1 (clamped) */
     row_values* at;     /* row l */
@@ -327,9 +327,10 @@ static inline double share_sum(const frame_inputs* in, int a, size_t i)
     return 0.0 + (*in->lower11)[a][i] + (*in->lower01)[a][i + 1u] + (*in->upper10)[a][i] + (*in->upper00)[a][i + 1u];
 }
 
-/* Normals and tangents of the chunk's nodes on row l; returns the number of fallback frames. The
- * common path reads through plain pointers, which GCC vectorises where it does not the arrays. */
-static uint32_t chunk_frames(row_chunk* chunk, const frame_inputs* in, size_t count)
+/* The common path of the normals and tangents of the chunk's nodes on row l, with the squared
+ * lengths that tell frames_rare() which nodes it must redo. It reads through plain pointers, which
+ * GCC vectorises where it does not the arrays. */
+static VERTEX_INLINE void frames_common(row_chunk* chunk, const frame_inputs* in, size_t count)
 {
     const double* kx = (*in->at)[0];
     const double* ky = (*in->at)[1];
@@ -379,6 +380,17 @@ static uint32_t chunk_frames(row_chunk* chunk, const frame_inputs* in, size_t co
         normal_squares[i] = normal_square;
         tangent_squares[i] = tangent_square;
     }
+}
+
+/* Redoes, with the code for every case, the nodes whose squared normal or tangent length left the
+ * common range; returns the number of fallback frames. */
+static uint32_t frames_rare(row_chunk* chunk, const frame_inputs* in, size_t count)
+{
+    const double* kx = (*in->at)[0];
+    const double* ky = (*in->at)[1];
+    const double* kz = (*in->at)[2];
+    const double* normal_squares = chunk->normal_square;
+    const double* tangent_squares = chunk->tangent_square;
     uint32_t fallbacks = 0;
     for (size_t i = 0; i < count; ++i) {
         if (!square_in_range(normal_squares[i]) || !square_in_range(tangent_squares[i])) {
@@ -398,6 +410,103 @@ static uint32_t chunk_frames(row_chunk* chunk, const frame_inputs* in, size_t co
         }
     }
     return fallbacks;
+}
+
+/* The ring slots of a chunk at row l: the position rows below, at and above it, and which of the
+ * two share01/share11 entries holds quad row l - 1 (the other takes quad row l). */
+typedef struct row_ring {
+    int below;
+    int at;
+    int above;
+    int lower;
+} row_ring;
+
+static frame_inputs ring_inputs(row_chunk* chunk, const row_ring* ring)
+{
+    frame_inputs in;
+    in.below = &chunk->rows[ring->below];
+    in.at = &chunk->rows[ring->at];
+    in.above = &chunk->rows[ring->above];
+    in.lower01 = &chunk->share01[ring->lower];
+    in.lower11 = &chunk->share11[ring->lower];
+    in.upper00 = &chunk->share00;
+    in.upper10 = &chunk->share10;
+    return in;
+}
+
+/* The vectorised part of one step up a chunk's rows, to row l: loads grid row `load` into ring slot
+ * `slot` (none when slot < 0), then, when the plan needs frames, the shares of quad row l and the
+ * common path of row l's frames. */
+static VERTEX_INLINE void chunk_step_body(row_chunk* chunk, const vertex_plan* plan, const drape_real* positions,
+                                          int32_t k0, size_t count, int32_t l, const row_ring* ring, int32_t load,
+                                          int slot)
+{
+    if (slot >= 0) {
+        chunk->row_nonfinite[slot] = load_row(&chunk->rows[slot], positions, plan->m, load, k0, count);
+    }
+    if (plan->needs_frame) {
+        if (l < plan->n - 1) {
+            quad_row(&chunk->rows[ring->at], &chunk->rows[ring->above], plan->m, k0, count, plan->diagonal, l,
+                     &chunk->share00, &chunk->share10, &chunk->share01[ring->lower ^ 1],
+                     &chunk->share11[ring->lower ^ 1]);
+        } else {
+            zero_shares(&chunk->share00, 0u, count + 1u);
+            zero_shares(&chunk->share10, 0u, count + 1u);
+        }
+        frame_inputs in = ring_inputs(chunk, ring);
+        frames_common(chunk, &in, count);
+    }
+}
+
+/* VERTEX_AVX2: the build carries an AVX2 copy of chunk_step_body(), taken when the CPU has AVX2.
+ * Only for x86 with SSE arithmetic (an x87 build would then depend on the machine), under GCC or
+ * clang (the target attribute and __builtin_cpu_supports, which reads the CPU model the compiler's
+ * runtime detected at start-up), and only when the build's own target lacks AVX2. Both copies do
+ * the same IEEE operations on each value in the same order (no FMA: -ffp-contract=off holds in
+ * both), so their bytes are identical. -DDRAPE_NO_DISPATCH leaves the copy out. */
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__)) && \
+    defined(__SSE2_MATH__) && !defined(__AVX2__) && !defined(DRAPE_NO_DISPATCH)
+#define VERTEX_AVX2 1
+#else
+#define VERTEX_AVX2 0
+#endif
+
+static void chunk_step_baseline(row_chunk* chunk, const vertex_plan* plan, const drape_real* positions, int32_t k0,
+                                size_t count, int32_t l, const row_ring* ring, int32_t load, int slot)
+{
+    chunk_step_body(chunk, plan, positions, k0, count, l, ring, load, slot);
+}
+
+#if VERTEX_AVX2
+static __attribute__((target("avx2"))) void chunk_step_avx2(row_chunk* chunk, const vertex_plan* plan,
+                                                            const drape_real* positions, int32_t k0, size_t count,
+                                                            int32_t l, const row_ring* ring, int32_t load, int slot)
+{
+    chunk_step_body(chunk, plan, positions, k0, count, l, ring, load, slot);
+}
+#endif
+
+static void chunk_step(int wide, row_chunk* chunk, const vertex_plan* plan, const drape_real* positions, int32_t k0,
+                       size_t count, int32_t l, const row_ring* ring, int32_t load, int slot)
+{
+#if VERTEX_AVX2
+    if (wide) {
+        chunk_step_avx2(chunk, plan, positions, k0, count, l, ring, load, slot);
+        return;
+    }
+#else
+    (void)wide;
+#endif
+    chunk_step_baseline(chunk, plan, positions, k0, count, l, ring, load, slot);
+}
+
+static int cpu_has_avx2(void)
+{
+#if VERTEX_AVX2
+    return __builtin_cpu_supports("avx2") != 0;
+#else
+    return 0;
+#endif
 }
 
 /* ---- Engine space and output ---------------------------------------------------------------- */
@@ -514,68 +623,56 @@ void drape_vx_write_rows(const vertex_plan* plan, const drape_real* positions, c
     int32_t m = plan->m;
     int32_t n = plan->n;
     double v_step = plan->uv_scale[1] / (double)(n - 1);
+    int wide = cpu_has_avx2();
     if (row_begin >= row_end) {
         return;
     }
     for (int32_t k0 = 0; k0 < m; k0 += CHUNK) {
         size_t count = (size_t)(m - k0 < CHUNK ? m - k0 : CHUNK);
-        /* Ring slots of the rows below, at and above row l, and of the quad rows below and above. */
-        int below = 0, at = 1, above = 2;
-        int lower = 0;
-        chunk.row_nonfinite[at] = load_row(&chunk.rows[at], positions, m, row_begin, k0, count);
+        row_ring ring;
+        ring.below = 0;
+        ring.at = 1;
+        ring.above = 2;
+        ring.lower = 0;
+        int32_t load = row_begin;
+        int slot = ring.at;
         if (plan->needs_frame) {
-            (void)load_row(&chunk.rows[below], positions, m, row_begin > 0 ? row_begin - 1 : 0, k0, count);
-            chunk.row_nonfinite[above] = load_row(&chunk.rows[above], positions, m,
-                                                  row_begin + 1 < n ? row_begin + 1 : n - 1, k0, count);
+            (void)load_row(&chunk.rows[ring.below], positions, m, row_begin > 0 ? row_begin - 1 : 0, k0, count);
+            chunk.row_nonfinite[ring.at] = load_row(&chunk.rows[ring.at], positions, m, row_begin, k0, count);
             if (row_begin > 0) {
                 /* Only its shares towards row_begin are used; share00 and share10 are overwritten below. */
-                quad_row(&chunk.rows[below], &chunk.rows[at], m, k0, count, plan->diagonal, row_begin - 1,
-                         &chunk.share00, &chunk.share10, &chunk.share01[lower], &chunk.share11[lower]);
+                quad_row(&chunk.rows[ring.below], &chunk.rows[ring.at], m, k0, count, plan->diagonal, row_begin - 1,
+                         &chunk.share00, &chunk.share10, &chunk.share01[ring.lower], &chunk.share11[ring.lower]);
             } else {
-                zero_shares(&chunk.share01[lower], 0u, count + 1u);
-                zero_shares(&chunk.share11[lower], 0u, count + 1u);
+                zero_shares(&chunk.share01[ring.lower], 0u, count + 1u);
+                zero_shares(&chunk.share11[ring.lower], 0u, count + 1u);
             }
+            load = row_begin + 1 < n ? row_begin + 1 : n - 1;
+            slot = ring.above;
         }
         for (int32_t l = row_begin; l < row_end; ++l) {
             if (l > row_begin) {
                 /* Slide the ring up one row: the old row below takes row l + 1. */
-                int free_slot = below;
-                below = at;
-                at = above;
-                above = free_slot;
-                lower ^= 1;
-                if (plan->needs_frame) {
-                    chunk.row_nonfinite[above] = load_row(&chunk.rows[above], positions, m, l + 1 < n ? l + 1 : n - 1,
-                                                          k0, count);
-                } else {
-                    chunk.row_nonfinite[at] = load_row(&chunk.rows[at], positions, m, l, k0, count);
-                }
+                int free_slot = ring.below;
+                ring.below = ring.at;
+                ring.at = ring.above;
+                ring.above = free_slot;
+                ring.lower ^= 1;
+                load = plan->needs_frame ? (l + 1 < n ? l + 1 : n - 1) : l;
+                slot = plan->needs_frame ? ring.above : ring.at;
             }
-            counts->nonfinite += chunk.row_nonfinite[at];
+            chunk_step(wide, &chunk, plan, positions, k0, count, l, &ring, load, slot);
+            counts->nonfinite += chunk.row_nonfinite[ring.at];
             if (plan->needs_frame) {
-                if (l < n - 1) {
-                    quad_row(&chunk.rows[at], &chunk.rows[above], m, k0, count, plan->diagonal, l, &chunk.share00,
-                             &chunk.share10, &chunk.share01[lower ^ 1], &chunk.share11[lower ^ 1]);
-                } else {
-                    zero_shares(&chunk.share00, 0u, count + 1u);
-                    zero_shares(&chunk.share10, 0u, count + 1u);
-                }
-                frame_inputs in;
-                in.below = &chunk.rows[below];
-                in.at = &chunk.rows[at];
-                in.above = &chunk.rows[above];
-                in.lower01 = &chunk.share01[lower];
-                in.lower11 = &chunk.share11[lower];
-                in.upper00 = &chunk.share00;
-                in.upper10 = &chunk.share10;
-                counts->fallbacks += chunk_frames(&chunk, &in, count);
+                frame_inputs in = ring_inputs(&chunk, &ring);
+                counts->fallbacks += frames_rare(&chunk, &in, count);
             }
             double v = plan->uv_offset[1] + v_step * (double)l;
             if (plan->uv_top_left) {
                 v = 1.0 - v;
             }
             size_t node = (size_t)k0 + (size_t)m * (size_t)l;
-            chunk_output(plan, &chunk, &chunk.rows[at], colors, k0, l, v, count,
+            chunk_output(plan, &chunk, &chunk.rows[ring.at], colors, k0, l, v, count,
                          vertices + node * plan->copies * plan->stride, counts);
         }
     }
