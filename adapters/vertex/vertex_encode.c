@@ -32,31 +32,77 @@ static inline int32_t round_to_int(double value)
 
 /* FLOAT32 in blocks: the conversions first, in a loop that vectorises. A float below FLT_MAX in
  * magnitude comes from a double below it, which clamping leaves alone and does not count, so such
- * a block is stored as converted; a block that reaches FLT_MAX (or holds a NaN) is redone value by
- * value with the clamp. */
+ * a block is stored as converted; a block that reaches FLT_MAX (or holds a NaN) is converted again
+ * value by value with the clamp. values NULL stands for `constant` at every vertex. */
+static void convert_float32(const double* values, double constant, double sign, size_t block, float* restrict out,
+                            uint32_t* clamped)
+{
+    if (values != NULL) {
+        for (size_t i = 0; i < block; ++i) {
+            out[i] = (float)(values[i] * sign);
+        }
+    } else {
+        float converted = (float)(constant * sign);
+        for (size_t i = 0; i < block; ++i) {
+            out[i] = converted;
+        }
+    }
+    /* (bits & 0x7fffffff) >= 0x7f7fffff (FLT_MAX) sets bit 31 of the sum. */
+    uint32_t reach = 0;
+    for (size_t i = 0; i < block; ++i) {
+        uint32_t bits;
+        memcpy(&bits, &out[i], sizeof bits);
+        reach |= (bits & 0x7fffffffu) + 0x00800001u;
+    }
+    if ((reach & 0x80000000u) != 0u) {
+        for (size_t i = 0; i < block; ++i) {
+            double value = values != NULL ? values[i] : constant;
+            out[i] = (float)clamp_counted(value * sign, -(double)FLT_MAX, (double)FLT_MAX, clamped);
+        }
+    }
+}
+
+/* A FLOAT32 attribute: its components converted stream by stream, then each vertex's written with
+ * one store of its components together rather than one store per component. */
+static void encode_float32_attribute(const double* const values[4], const double signs[4], const double constants[4],
+                                     uint32_t components, size_t count, unsigned char* out, size_t stride,
+                                     uint32_t* clamped)
+{
+    float converted[4][FLOAT32_BLOCK];
+    for (size_t begin = 0; begin < count; begin += FLOAT32_BLOCK) {
+        size_t block = count - begin < FLOAT32_BLOCK ? count - begin : FLOAT32_BLOCK;
+        for (uint32_t c = 0; c < components; ++c) {
+            convert_float32(values[c] != NULL ? values[c] + begin : NULL, constants[c], signs[c], block,
+                            converted[c], clamped);
+        }
+        unsigned char* at = out + begin * stride;
+        if (components == 2u) {
+            for (size_t i = 0; i < block; ++i) {
+                float vertex[2] = {converted[0][i], converted[1][i]};
+                memcpy(at + i * stride, vertex, sizeof vertex);
+            }
+        } else if (components == 3u) {
+            for (size_t i = 0; i < block; ++i) {
+                float vertex[3] = {converted[0][i], converted[1][i], converted[2][i]};
+                memcpy(at + i * stride, vertex, sizeof vertex);
+            }
+        } else {
+            for (size_t i = 0; i < block; ++i) {
+                float vertex[4] = {converted[0][i], converted[1][i], converted[2][i], converted[3][i]};
+                memcpy(at + i * stride, vertex, sizeof vertex);
+            }
+        }
+    }
+}
+
 static void encode_float32(const double* values, double sign, size_t count, unsigned char* out, size_t stride,
                            uint32_t* clamped)
 {
     float converted[FLOAT32_BLOCK];
     for (size_t begin = 0; begin < count; begin += FLOAT32_BLOCK) {
         size_t block = count - begin < FLOAT32_BLOCK ? count - begin : FLOAT32_BLOCK;
-        const double* in = values + begin;
+        convert_float32(values + begin, 0.0, sign, block, converted, clamped);
         unsigned char* at = out + begin * stride;
-        for (size_t i = 0; i < block; ++i) {
-            converted[i] = (float)(in[i] * sign);
-        }
-        /* (bits & 0x7fffffff) >= 0x7f7fffff (FLT_MAX) sets bit 31 of the sum. */
-        uint32_t reach = 0;
-        for (size_t i = 0; i < block; ++i) {
-            uint32_t bits;
-            memcpy(&bits, &converted[i], sizeof bits);
-            reach |= (bits & 0x7fffffffu) + 0x00800001u;
-        }
-        if ((reach & 0x80000000u) != 0u) {
-            for (size_t i = 0; i < block; ++i) {
-                converted[i] = (float)clamp_counted(in[i] * sign, -(double)FLT_MAX, (double)FLT_MAX, clamped);
-            }
-        }
         for (size_t i = 0; i < block; ++i) {
             memcpy(at + i * stride, &converted[i], sizeof converted[i]);
         }
@@ -141,6 +187,29 @@ void drape_vx_encode_argb(const double* const rgba[4], size_t count, unsigned ch
         }
         uint32_t packed = (channel[3] << 24) | (channel[0] << 16) | (channel[1] << 8) | channel[2];
         memcpy(out + i * stride, &packed, sizeof packed);
+    }
+    *clamped += over;
+}
+
+void drape_vx_encode_attribute(uint32_t format, const double* const values[4], const double signs[4],
+                               const double constants[4], uint32_t components, size_t count, unsigned char* out,
+                               size_t stride, uint32_t* clamped)
+{
+    uint32_t over = 0;
+    if (format == DRAPE_VERTEX_FORMAT_FLOAT32 && components >= 2u && components <= 4u) {
+        encode_float32_attribute(values, signs, constants, components, count, out, stride, &over);
+        *clamped += over;
+        return;
+    }
+    size_t size = format == DRAPE_VERTEX_FORMAT_FLOAT32 ? 4u
+                  : (format == DRAPE_VERTEX_FORMAT_SNORM8 || format == DRAPE_VERTEX_FORMAT_UNORM8) ? 1u
+                                                                                                   : 2u;
+    for (uint32_t c = 0; c < components; ++c) {
+        if (values[c] != NULL) {
+            drape_vx_encode(format, values[c], signs[c], count, out + c * size, stride, &over);
+        } else {
+            drape_vx_encode_constant(format, constants[c] * signs[c], count, out + c * size, stride, &over);
+        }
     }
     *clamped += over;
 }

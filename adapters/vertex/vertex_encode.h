@@ -13,6 +13,12 @@ void drape_vx_encode(uint32_t format, const double* values, double sign, size_t 
 /// As drape_vx_encode() with every value equal to value.
 void drape_vx_encode_constant(uint32_t format, double value, size_t count, unsigned char* out, size_t stride,
                               uint32_t* clamped);
+/// Writes an attribute of count vertices, component c of vertex i (c < components, 2 to 4) in format
+/// at out + i * stride + c * (its size): values[c][i] * signs[c], or constants[c] * signs[c] where
+/// values[c] is NULL; clamped as drape_vx_encode() does.
+void drape_vx_encode_attribute(uint32_t format, const double* const values[4], const double signs[4],
+                               const double constants[4], uint32_t components, size_t count, unsigned char* out,
+                               size_t stride, uint32_t* clamped);
 /// Writes count ARGB8_U32 colours from the channel streams rgba[0..3], colour i at out + i * stride.
 void drape_vx_encode_argb(const double* const rgba[4], size_t count, unsigned char* out, size_t stride,
                           uint32_t* clamped);

@@ -30,8 +30,10 @@
  * so without it they stay scalar; the results are the same either way. */
 #if defined(DRAPE_SIMD_PRAGMAS)
 #define VERTEX_SIMD_LOOP _Pragma("omp simd")
+#define VERTEX_SIMD_SUM_RARE _Pragma("omp simd reduction(+ : rare)")
 #else
 #define VERTEX_SIMD_LOOP
+#define VERTEX_SIMD_SUM_RARE
 #endif
 
 /* One grid row of a chunk at columns k0 - 1 .. k0 + count (clamped to the grid), as
@@ -50,11 +52,12 @@ typedef struct row_chunk {
     quad_values share01[2];      /* quad rows l - 1 and l towards their corners 01 and 11, a ring */
     quad_values share11[2];
     /* Unit normal and tangent in drape space, and the squared lengths they were normalised from
-     * (outside the common range, the scalar path redoes the node). */
+     * (outside the common range, the scalar path redoes the node); rare_nodes counts those nodes. */
     double normal[3][CHUNK];
     double tangent[3][CHUNK];
     double normal_square[CHUNK];
     double tangent_square[CHUNK];
+    double rare_nodes;
     /* One attribute in engine space, as [component][i]; the colours (RGBA) kept for both copies. */
     double engine[4][CHUNK];
     double color[4][CHUNK];
@@ -355,7 +358,9 @@ static VERTEX_INLINE void frames_common(row_chunk* chunk, const frame_inputs* in
     double* restrict tz_out = chunk->tangent[2];
     double* restrict normal_squares = chunk->normal_square;
     double* restrict tangent_squares = chunk->tangent_square;
-    VERTEX_SIMD_LOOP
+    /* Counted in a double, so that the sum vectorises with the rest (the count is exact). */
+    double rare = 0.0;
+    VERTEX_SIMD_SUM_RARE
     for (size_t i = 0; i < count; ++i) {
         /* As share_sum(). */
         double nx = 0.0 + l11x[i] + l01x[i] + u10x[i] + u00x[i];
@@ -379,7 +384,9 @@ static VERTEX_INLINE void frames_common(row_chunk* chunk, const frame_inputs* in
         tz_out[i] = tz * tangent_scale;
         normal_squares[i] = normal_square;
         tangent_squares[i] = tangent_square;
+        rare += square_in_range(normal_square) && square_in_range(tangent_square) ? 0.0 : 1.0;
     }
+    chunk->rare_nodes = rare;
 }
 
 /* Redoes, with the code for every case, the nodes whose squared normal or tangent length left the
@@ -392,6 +399,9 @@ static uint32_t frames_rare(row_chunk* chunk, const frame_inputs* in, size_t cou
     const double* normal_squares = chunk->normal_square;
     const double* tangent_squares = chunk->tangent_square;
     uint32_t fallbacks = 0;
+    if (!(chunk->rare_nodes > 0.0)) {
+        return 0;
+    }
     for (size_t i = 0; i < count; ++i) {
         if (!square_in_range(normal_squares[i]) || !square_in_range(tangent_squares[i])) {
             vec3 sum = vec3_make(share_sum(in, 0, i), share_sum(in, 1, i), share_sum(in, 2, i));
@@ -527,22 +537,20 @@ static void to_engine(row_chunk* chunk, const vertex_plan* plan, const double* c
     }
 }
 
-/* Writes components [0, components) of an attribute from chunk->engine (sign times it for the first
- * `signed_components`), then the constant w for a fourth component. */
+/* Writes an attribute whose first three components are in chunk->engine (sign times them for the
+ * first `signed_components`) and whose fourth, if it has one, is w. */
 static void put_attribute(const vertex_attr* attr, const row_chunk* chunk, size_t count, unsigned char* first,
                           size_t vertex_stride, double sign, uint32_t signed_components, double w,
                           uint32_t* clamped)
 {
-    size_t size = attr->bytes / attr->components;
-    unsigned char* out = first + attr->offset;
-    uint32_t streamed = attr->components < 3u ? attr->components : 3u;
-    for (uint32_t c = 0; c < streamed; ++c) {
-        drape_vx_encode(attr->format, chunk->engine[c], c < signed_components ? sign : 1.0, count, out + c * size,
-                        vertex_stride, clamped);
+    const double* const values[4] = {chunk->engine[0], chunk->engine[1], chunk->engine[2], NULL};
+    double signs[4] = {1.0, 1.0, 1.0, 1.0};
+    const double constants[4] = {0.0, 0.0, 0.0, w};
+    for (uint32_t c = 0; c < signed_components; ++c) {
+        signs[c] = sign;
     }
-    if (attr->components == 4u) {
-        drape_vx_encode_constant(attr->format, w, count, out + 3u * size, vertex_stride, clamped);
-    }
+    drape_vx_encode_attribute(attr->format, values, signs, constants, attr->components, count,
+                              first + attr->offset, vertex_stride, clamped);
 }
 
 /* Writes nodes [k0, k0 + count) of row l, whose frames are in chunk (when the plan needs them).
@@ -578,10 +586,11 @@ static void chunk_output(const vertex_plan* plan, row_chunk* chunk, row_values* 
             for (size_t i = 0; i < count; ++i) {
                 u[i] = plan->uv_offset[0] + u_step * (double)(k0 + (int32_t)i);
             }
-            size_t size = attr[ATTR_UV].bytes / 2u;
-            unsigned char* uv_out = out + attr[ATTR_UV].offset;
-            drape_vx_encode(attr[ATTR_UV].format, u, 1.0, count, uv_out, vertex_stride, &counts->clamped);
-            drape_vx_encode_constant(attr[ATTR_UV].format, v, count, uv_out + size, vertex_stride, &counts->clamped);
+            const double* const values[4] = {u, NULL, NULL, NULL};
+            const double signs[4] = {1.0, 1.0, 1.0, 1.0};
+            const double constants[4] = {0.0, v, 0.0, 0.0};
+            drape_vx_encode_attribute(attr[ATTR_UV].format, values, signs, constants, 2u, count,
+                                      out + attr[ATTR_UV].offset, vertex_stride, &counts->clamped);
         }
         if (copy == 0u && colors != NULL) {
             /* Read once for both copies; every channel counts, whether or not the layout has colours. */
@@ -607,11 +616,11 @@ static void chunk_output(const vertex_plan* plan, row_chunk* chunk, row_values* 
             const double* const rgba[4] = {chunk->color[0], chunk->color[1], chunk->color[2], chunk->color[3]};
             drape_vx_encode_argb(rgba, count, out + attr[ATTR_COLOR].offset, vertex_stride, &counts->clamped);
         } else if (attr[ATTR_COLOR].format) {
-            size_t size = attr[ATTR_COLOR].bytes / attr[ATTR_COLOR].components;
-            for (uint32_t c = 0; c < attr[ATTR_COLOR].components; ++c) {
-                drape_vx_encode(attr[ATTR_COLOR].format, chunk->color[c], 1.0, count,
-                                out + attr[ATTR_COLOR].offset + c * size, vertex_stride, &counts->clamped);
-            }
+            const double* const values[4] = {chunk->color[0], chunk->color[1], chunk->color[2], chunk->color[3]};
+            const double signs[4] = {1.0, 1.0, 1.0, 1.0};
+            const double constants[4] = {0.0, 0.0, 0.0, 0.0};
+            drape_vx_encode_attribute(attr[ATTR_COLOR].format, values, signs, constants, attr[ATTR_COLOR].components,
+                                      count, out + attr[ATTR_COLOR].offset, vertex_stride, &counts->clamped);
         }
     }
 }
