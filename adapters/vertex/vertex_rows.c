@@ -58,8 +58,8 @@ typedef struct row_chunk {
     double normal_square[CHUNK];
     double tangent_square[CHUNK];
     double rare_nodes;
-    /* One attribute in engine space, as [component][i]; the colours (RGBA) kept for both copies. */
-    double engine[4][CHUNK];
+    /* The chunk's column numbers k0 + i, and its colours (RGBA) for both copies. */
+    double column[CHUNK];
     double color[4][CHUNK];
 } row_chunk;
 
@@ -521,36 +521,24 @@ static int cpu_has_avx2(void)
 
 /* ---- Engine space and output ---------------------------------------------------------------- */
 
-/* engine[e] = factor[e] drape[axis[e]] + 0: the signed permutation of the axes, times a scale. The
- * product is the one the per-node definition rounds (scale (sign v) = (sign scale) v, exactly), and
- * adding +0 turns a -0 into +0, so that equal inputs give equal bytes. */
-static void to_engine(row_chunk* chunk, const vertex_plan* plan, const double* const drape[3], double scale,
-                      size_t count)
+/* Writes an attribute whose engine component e (e < 3) is factor[e] drape[axis[e]] + 0, times sign
+ * for the first `signed_components`: the signed permutation of the axes, times a scale. The product
+ * is the one the per-node definition rounds (scale (sign v) = (sign scale) v, exactly), and adding
+ * +0 turns a -0 into +0, so that equal inputs give equal bytes. A fourth component is w. */
+static void put_attribute(const vertex_attr* attr, const vertex_plan* plan, const double* const drape[3], double scale,
+                          size_t count, unsigned char* first, size_t vertex_stride, double sign,
+                          uint32_t signed_components, double w, uint32_t* clamped)
 {
-    for (int e = 0; e < 3; ++e) {
-        const double* restrict in = drape[plan->axis[e]];
-        double* restrict out = chunk->engine[e];
-        double factor = plan->axis_sign[e] * scale;
-        for (size_t i = 0; i < count; ++i) {
-            out[i] = factor * in[i] + 0.0;
-        }
+    vertex_stream streams[4];
+    for (uint32_t e = 0; e < 4u; ++e) {
+        streams[e].values = e < 3u ? drape[plan->axis[e]] : NULL;
+        streams[e].factor = e < 3u ? plan->axis_sign[e] * scale : 1.0;
+        streams[e].bias = 0.0;
+        streams[e].sign = e < signed_components ? sign : 1.0;
+        streams[e].constant = w;
     }
-}
-
-/* Writes an attribute whose first three components are in chunk->engine (sign times them for the
- * first `signed_components`) and whose fourth, if it has one, is w. */
-static void put_attribute(const vertex_attr* attr, const row_chunk* chunk, size_t count, unsigned char* first,
-                          size_t vertex_stride, double sign, uint32_t signed_components, double w,
-                          uint32_t* clamped)
-{
-    const double* const values[4] = {chunk->engine[0], chunk->engine[1], chunk->engine[2], NULL};
-    double signs[4] = {1.0, 1.0, 1.0, 1.0};
-    const double constants[4] = {0.0, 0.0, 0.0, w};
-    for (uint32_t c = 0; c < signed_components; ++c) {
-        signs[c] = sign;
-    }
-    drape_vx_encode_attribute(attr->format, values, signs, constants, attr->components, count,
-                              first + attr->offset, vertex_stride, clamped);
+    drape_vx_encode_attribute(attr->format, streams, attr->components, count, first + attr->offset, vertex_stride,
+                              clamped);
 }
 
 /* Writes nodes [k0, k0 + count) of row l, whose frames are in chunk (when the plan needs them).
@@ -566,31 +554,32 @@ static void chunk_output(const vertex_plan* plan, row_chunk* chunk, row_values* 
         double back = copy == 1u ? -1.0 : 1.0;
         if (attr[ATTR_POSITION].format) {
             const double* const drape[3] = {(*at)[0] + 1, (*at)[1] + 1, (*at)[2] + 1};
-            to_engine(chunk, plan, drape, plan->unit_scale, count);
-            put_attribute(&attr[ATTR_POSITION], chunk, count, out, vertex_stride, 1.0, 0u, 1.0, &counts->clamped);
+            put_attribute(&attr[ATTR_POSITION], plan, drape, plan->unit_scale, count, out, vertex_stride, 1.0, 0u,
+                          1.0, &counts->clamped);
         }
         if (attr[ATTR_NORMAL].format) {
             const double* const drape[3] = {chunk->normal[0], chunk->normal[1], chunk->normal[2]};
-            to_engine(chunk, plan, drape, 1.0, count);
-            put_attribute(&attr[ATTR_NORMAL], chunk, count, out, vertex_stride, back, 3u, 0.0, &counts->clamped);
+            put_attribute(&attr[ATTR_NORMAL], plan, drape, 1.0, count, out, vertex_stride, back, 3u, 0.0,
+                          &counts->clamped);
         }
         if (attr[ATTR_TANGENT].format) {
             const double* const drape[3] = {chunk->tangent[0], chunk->tangent[1], chunk->tangent[2]};
-            to_engine(chunk, plan, drape, plan->tangent_direction, count);
-            put_attribute(&attr[ATTR_TANGENT], chunk, count, out, vertex_stride, 1.0, 0u, back * plan->handedness,
-                          &counts->clamped);
+            put_attribute(&attr[ATTR_TANGENT], plan, drape, plan->tangent_direction, count, out, vertex_stride, 1.0,
+                          0u, back * plan->handedness, &counts->clamped);
         }
         if (attr[ATTR_UV].format) {
-            double u_step = plan->uv_scale[0] / (double)(plan->m - 1);
-            double* restrict u = chunk->engine[0];
-            for (size_t i = 0; i < count; ++i) {
-                u[i] = plan->uv_offset[0] + u_step * (double)(k0 + (int32_t)i);
+            /* u = uv_offset + u_step k, v constant along the row. */
+            vertex_stream streams[4];
+            memset(streams, 0, sizeof streams);
+            for (int c = 0; c < 4; ++c) {
+                streams[c].sign = 1.0;
             }
-            const double* const values[4] = {u, NULL, NULL, NULL};
-            const double signs[4] = {1.0, 1.0, 1.0, 1.0};
-            const double constants[4] = {0.0, v, 0.0, 0.0};
-            drape_vx_encode_attribute(attr[ATTR_UV].format, values, signs, constants, 2u, count,
-                                      out + attr[ATTR_UV].offset, vertex_stride, &counts->clamped);
+            streams[0].values = chunk->column;
+            streams[0].factor = plan->uv_scale[0] / (double)(plan->m - 1);
+            streams[0].bias = plan->uv_offset[0];
+            streams[1].constant = v;
+            drape_vx_encode_attribute(attr[ATTR_UV].format, streams, 2u, count, out + attr[ATTR_UV].offset,
+                                      vertex_stride, &counts->clamped);
         }
         if (copy == 0u && colors != NULL) {
             /* Read once for both copies; every channel counts, whether or not the layout has colours. */
@@ -616,11 +605,17 @@ static void chunk_output(const vertex_plan* plan, row_chunk* chunk, row_values* 
             const double* const rgba[4] = {chunk->color[0], chunk->color[1], chunk->color[2], chunk->color[3]};
             drape_vx_encode_argb(rgba, count, out + attr[ATTR_COLOR].offset, vertex_stride, &counts->clamped);
         } else if (attr[ATTR_COLOR].format) {
-            const double* const values[4] = {chunk->color[0], chunk->color[1], chunk->color[2], chunk->color[3]};
-            const double signs[4] = {1.0, 1.0, 1.0, 1.0};
-            const double constants[4] = {0.0, 0.0, 0.0, 0.0};
-            drape_vx_encode_attribute(attr[ATTR_COLOR].format, values, signs, constants, attr[ATTR_COLOR].components,
-                                      count, out + attr[ATTR_COLOR].offset, vertex_stride, &counts->clamped);
+            /* 1 c + -0 is c, for every c. */
+            vertex_stream streams[4];
+            for (int c = 0; c < 4; ++c) {
+                streams[c].values = chunk->color[c];
+                streams[c].factor = 1.0;
+                streams[c].bias = -0.0;
+                streams[c].sign = 1.0;
+                streams[c].constant = 0.0;
+            }
+            drape_vx_encode_attribute(attr[ATTR_COLOR].format, streams, attr[ATTR_COLOR].components, count,
+                                      out + attr[ATTR_COLOR].offset, vertex_stride, &counts->clamped);
         }
     }
 }
@@ -638,6 +633,9 @@ void drape_vx_write_rows(const vertex_plan* plan, const drape_real* positions, c
     }
     for (int32_t k0 = 0; k0 < m; k0 += CHUNK) {
         size_t count = (size_t)(m - k0 < CHUNK ? m - k0 : CHUNK);
+        for (size_t i = 0; i < count; ++i) {
+            chunk.column[i] = (double)(k0 + (int32_t)i);
+        }
         row_ring ring;
         ring.below = 0;
         ring.at = 1;
