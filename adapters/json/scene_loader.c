@@ -936,7 +936,7 @@ static drape_scene_result build_failure(const drape_scene* scene, drape_scene_er
     return result;
 }
 
-static drape_result add_record(drape_world* world, drape_surface_id surface, const item* it, int32_t k, int32_t l) {
+static drape_result add_record(drape_world* world, drape_surface_id surface_id, const item* it, int32_t k, int32_t l) {
     if (it->kind == ITEM_PIN) {
         drape_pin_def pin = drape_default_pin_def();
         pin.node[0] = k;
@@ -945,7 +945,7 @@ static drape_result add_record(drape_world* world, drape_surface_id surface, con
         pin.until = it->until;
         pin.has_target = it->has_target;
         memcpy(pin.target, it->vector, sizeof pin.target);
-        return drape_surface_add_pin(world, surface, &pin);
+        return drape_surface_add_pin(world, surface_id, &pin);
     } else {
         drape_force_def force = drape_default_force_def();
         force.node[0] = k;
@@ -953,7 +953,7 @@ static drape_result add_record(drape_world* world, drape_surface_id surface, con
         force.from = it->from;
         force.until = it->until;
         memcpy(force.force, it->vector, sizeof force.force);
-        return drape_surface_add_force(world, surface, &force);
+        return drape_surface_add_force(world, surface_id, &force);
     }
 }
 
@@ -961,7 +961,7 @@ drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, siz
                                      drape_surface_id* out_surface, drape_scene_error* error) {
     const item* items;
     drape_world* world = NULL;
-    drape_surface_id surface;
+    drape_surface_id surface_id;
     drape_result r;
     size_t needed;
     int32_t i;
@@ -993,7 +993,7 @@ drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, siz
                                                                           : DRAPE_SCENE_ERROR_CORE,
                              r, "environment", message);
     }
-    r = drape_surface_create(world, &scene->surface_def, &surface);
+    r = drape_surface_create(world, &scene->surface_def, &surface_id);
     if (r != DRAPE_OK) {
         drape_world_destroy(world);
         snprintf(message, sizeof message, "the core could not create the surface: %s", drape_result_string(r));
@@ -1005,14 +1005,14 @@ drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, siz
         const item* it = &items[i];
         int32_t j;
         if (it->set == SET_NODE) {
-            r = add_record(world, surface, it, it->k, it->l);
+            r = add_record(world, surface_id, it, it->k, it->l);
         } else if (it->set == SET_ROW) {
             for (j = 0; j < scene->surface_def.resolution[0] && r == DRAPE_OK; j++) {
-                r = add_record(world, surface, it, j, it->l);
+                r = add_record(world, surface_id, it, j, it->l);
             }
         } else {
             for (j = 0; j < scene->surface_def.resolution[1] && r == DRAPE_OK; j++) {
-                r = add_record(world, surface, it, it->k, j);
+                r = add_record(world, surface_id, it, it->k, j);
             }
         }
     }
@@ -1022,7 +1022,7 @@ drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, siz
         return build_failure(scene, error, DRAPE_SCENE_ERROR_CORE, r, "simulation", message);
     }
     *out_world = world;
-    *out_surface = surface;
+    *out_surface = surface_id;
     return DRAPE_SCENE_OK;
 }
 

@@ -477,6 +477,9 @@ static VERTEX_INLINE void chunk_step_body(row_chunk* chunk, const vertex_plan* p
 #if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__)) && \
     defined(__SSE2_MATH__) && !defined(__AVX2__) && !defined(DRAPE_NO_DISPATCH)
 #define VERTEX_AVX2 1
+/* A macro, so that no line starts with "static __attribute__" (the amalgamation takes the name
+ * before the first parenthesis of a static line for the function's). */
+#define VERTEX_TARGET_AVX2 __attribute__((target("avx2")))
 #else
 #define VERTEX_AVX2 0
 #endif
@@ -488,9 +491,9 @@ static void chunk_step_baseline(row_chunk* chunk, const vertex_plan* plan, const
 }
 
 #if VERTEX_AVX2
-static __attribute__((target("avx2"))) void chunk_step_avx2(row_chunk* chunk, const vertex_plan* plan,
-                                                            const drape_real* positions, int32_t k0, size_t count,
-                                                            int32_t l, const row_ring* ring, int32_t load, int slot)
+static VERTEX_TARGET_AVX2 void chunk_step_avx2(row_chunk* chunk, const vertex_plan* plan, const drape_real* positions,
+                                               int32_t k0, size_t count, int32_t l, const row_ring* ring,
+                                               int32_t load, int slot)
 {
     chunk_step_body(chunk, plan, positions, k0, count, l, ring, load, slot);
 }

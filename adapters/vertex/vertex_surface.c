@@ -13,14 +13,14 @@ static drape_result surface_fail(drape_vertex_report* report, drape_result resul
     return result;
 }
 
-static drape_result read_resolution(const drape_world* world, drape_surface_id surface, int32_t resolution[2],
+static drape_result read_resolution(const drape_world* world, drape_surface_id surface_id, int32_t resolution[2],
                                     drape_vertex_report* report)
 {
     if (world == NULL) {
         return surface_fail(report, DRAPE_ERROR_INVALID_ARGUMENT, "world is NULL");
     }
     drape_surface_info info;
-    drape_result result = drape_surface_get_info(world, surface, &info);
+    drape_result result = drape_surface_get_info(world, surface_id, &info);
     if (result != DRAPE_OK) {
         return surface_fail(report, result, "drape_surface_get_info failed: not a live surface of this world?");
     }
@@ -30,11 +30,11 @@ static drape_result read_resolution(const drape_world* world, drape_surface_id s
 }
 
 drape_result drape_vertex_query_surface(const drape_vertex_desc* desc, const drape_world* world,
-                                        drape_surface_id surface, drape_vertex_sizes* sizes,
+                                        drape_surface_id surface_id, drape_vertex_sizes* sizes,
                                         drape_vertex_report* report)
 {
     int32_t resolution[2];
-    drape_result result = read_resolution(world, surface, resolution, report);
+    drape_result result = read_resolution(world, surface_id, resolution, report);
     if (result != DRAPE_OK) {
         return result;
     }
@@ -42,12 +42,12 @@ drape_result drape_vertex_query_surface(const drape_vertex_desc* desc, const dra
 }
 
 drape_result drape_vertex_write_surface(const drape_vertex_desc* desc, const drape_world* world,
-                                        drape_surface_id surface, drape_vertex_tracker* tracker,
+                                        drape_surface_id surface_id, drape_vertex_tracker* tracker,
                                         drape_real* scratch, size_t scratch_count, void* vertices,
                                         size_t capacity, drape_vertex_report* report)
 {
     int32_t resolution[2];
-    drape_result result = read_resolution(world, surface, resolution, report);
+    drape_result result = read_resolution(world, surface_id, resolution, report);
     if (result != DRAPE_OK) {
         return result;
     }
@@ -62,7 +62,7 @@ drape_result drape_vertex_write_surface(const drape_vertex_desc* desc, const dra
         return surface_fail(report, DRAPE_ERROR_BUFFER_TOO_SMALL,
                             "scratch holds fewer reals than drape_vertex_query_surface's scratch_reals");
     }
-    result = drape_surface_get_positions(world, surface, scratch, scratch_count);
+    result = drape_surface_get_positions(world, surface_id, scratch, scratch_count);
     if (result != DRAPE_OK) {
         return surface_fail(report, result, "drape_surface_get_positions failed");
     }
