@@ -238,6 +238,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
     work.s = s;
     work.effects = effects;
     work.h = h;
+    work.flags = flags;
     const int whole = (effects & EFFECT_CUSTOM) || s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT;
     for (int32_t step = 0; step < substeps; ++step) {
         work.flags = flags | (step == 0 ? (uint32_t)MODEL_ENERGY : 0u);

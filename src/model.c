@@ -142,7 +142,7 @@ static DRAPE_ALWAYS_INLINE void border_row_terms(const surface* s, int32_t j, in
 {
     const int32_t m = s->m, n = s->n;
     for (int a = 0; a < 9; ++a) memset(row[a], 0, sizeof(drape_real) * (size_t)m);
-    const int32_t lo = j - 2 > 0 ? j - 2 : 0, hi = j + 2 < n - 1 ? j + 2 : n - 1;
+    const int32_t lo = clamp_index(j - 2, 0, n - 1), hi = clamp_index(j + 2, 0, n - 1);
     for (int32_t l = lo; l <= hi; ++l) {
         const int32_t q = l < n - 1 ? l : n - 2, d = clamp_index(l, 1, n - 2);
         const drape_real w2 = (drape_real)((q + 1 == j) - (q == j));
