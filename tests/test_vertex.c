@@ -1,5 +1,6 @@
 /* The vertex adapter: byte-exact engine layouts, float16, presets and orientation, indices,
  * non-finite input, partial and change-tracked writes, a real surface and the OBJ export. */
+#include <float.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -1051,6 +1052,157 @@ static void a_stepped_surface_writes_like_its_positions(void** state)
     test_world_free(&tw);
 }
 
+/* ---- Wide grids ---------------------------------------------------------------------------- */
+
+/* A rumpled sheet of m x n nodes from test_random() (plain arithmetic, the same on every IEEE
+ * machine), with a few degenerate places: two coincident nodes, a collapsed stretch of a row, a NaN
+ * and an infinity. */
+static drape_real* rumpled_positions(int32_t m, int32_t n, uint64_t seed)
+{
+    drape_real* p = (drape_real*)malloc(3u * (size_t)m * (size_t)n * sizeof(drape_real));
+    assert_non_null(p);
+    uint64_t state = seed;
+    for (int32_t l = 0; l < n; ++l) {
+        for (int32_t k = 0; k < m; ++k) {
+            size_t i = 3u * ((size_t)k + (size_t)m * (size_t)l);
+            p[i] = (drape_real)(0.05 * k + 0.01 * test_random(&state));
+            p[i + 1] = (drape_real)(0.04 * l + 0.01 * test_random(&state));
+            p[i + 2] = (drape_real)(0.03 * test_random(&state));
+        }
+    }
+    size_t a = 3u * (size_t)(m / 2 + m * (n / 2));
+    memcpy(&p[a + 3u], &p[a], 3u * sizeof(drape_real));
+    for (int32_t k = 60; k < 70 && k < m; ++k) {
+        memcpy(&p[3u * ((size_t)k + (size_t)m * 3u)], &p[3u * (60u + (size_t)m * 3u)], 3u * sizeof(drape_real));
+    }
+    p[3u * (size_t)(m - 2 + m * 5) + 1u] = (drape_real)NAN;
+    p[3u * (size_t)(1 + m * (n - 2))] = (drape_real)INFINITY;
+    return p;
+}
+
+/* The adapter works on wide rows in pieces; a node's vertex depends only on its neighbours, so the
+ * columns of a window of a wide grid must come out byte for byte as in the whole grid (but for the
+ * UVs, which depend on the grid's width, and the window's own border columns). */
+static void wide_grids_write_like_their_column_windows(void** state)
+{
+    (void)state;
+    const int32_t m = 200, n = 9, first = 50, width = 100;
+    drape_real* p = rumpled_positions(m, n, 7u);
+    drape_real* window = (drape_real*)malloc(3u * (size_t)width * (size_t)n * sizeof(drape_real));
+    assert_non_null(window);
+    for (int32_t l = 0; l < n; ++l) {
+        memcpy(&window[3u * (size_t)width * (size_t)l], &p[3u * ((size_t)first + (size_t)m * (size_t)l)],
+               3u * (size_t)width * sizeof(drape_real));
+    }
+    for (int32_t diagonal = 0; diagonal < 3; ++diagonal) {
+        drape_vertex_desc d = full_float_desc(DRAPE_VERTEX_PRESET_UNREAL);
+        d.layout.uv.format = DRAPE_VERTEX_FORMAT_NONE;
+        d.diagonal = diagonal;
+        d.two_sided = 1;
+        drape_vertex_grid whole = make_grid(p, m, n);
+        drape_vertex_grid part = make_grid(window, width, n);
+        drape_vertex_report report;
+        unsigned char* whole_vertices = canary_buffer(2u * (size_t)m * (size_t)n * 48u);
+        unsigned char* part_vertices = canary_buffer(2u * (size_t)width * (size_t)n * 48u);
+        assert_int_equal(drape_vertex_write(&d, &whole, 0, n, whole_vertices, 2u * (size_t)m * (size_t)n * 48u,
+                                            &report), DRAPE_OK);
+        assert_true(report.fallback_frames > 0);
+        assert_int_equal(drape_vertex_write(&d, &part, 1, n - 1, part_vertices,
+                                            2u * (size_t)width * (size_t)n * 48u, &report), DRAPE_OK);
+        for (int32_t l = 1; l < n - 1; ++l) {
+            for (int32_t k = 1; k < width - 1; ++k) {
+                size_t in_part = 2u * ((size_t)k + (size_t)width * (size_t)l) * 48u;
+                size_t in_whole = 2u * ((size_t)(first + k) + (size_t)m * (size_t)l) * 48u;
+                assert_memory_equal(part_vertices + in_part, whole_vertices + in_whole, 2u * 48u);
+            }
+        }
+        free(part_vertices);
+        free(whole_vertices);
+    }
+    free(window);
+    free(p);
+}
+
+/* FNV-1a over bytes, continuing from hash. */
+static uint64_t fnv1a(uint64_t hash, const unsigned char* bytes, size_t count)
+{
+    for (size_t i = 0; i < count; ++i) {
+        hash = (hash ^ bytes[i]) * UINT64_C(0x100000001b3);
+    }
+    return hash;
+}
+
+/* The bytes and counts of whole-buffer writes of a 150 x 70 rumpled grid in three layouts, against
+ * digests recorded from the adapter's earlier, node-by-node implementation (before it was
+ * restructured for speed): the outputs must not change by a single byte. Only where double
+ * arithmetic is IEEE binary64 (no x87 excess precision), since the digests are of exact bytes. */
+static void wide_grids_keep_their_recorded_bytes(void** state)
+{
+    (void)state;
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
+    const int32_t m = 150, n = 70;
+    drape_real* p = rumpled_positions(m, n, 11u);
+    drape_real* colors = (drape_real*)malloc(4u * (size_t)m * (size_t)n * sizeof(drape_real));
+    assert_non_null(colors);
+    uint64_t random = 5u;
+    for (size_t i = 0; i < 4u * (size_t)m * (size_t)n; ++i) {
+        colors[i] = (drape_real)(0.6 * test_random(&random) + 0.5); /* some below 0, some above 1 */
+    }
+    drape_vertex_desc descs[3];
+    descs[0] = full_float_desc(DRAPE_VERTEX_PRESET_UNITY);
+    descs[0].two_sided = 1;
+    descs[0].diagonal = DRAPE_VERTEX_DIAGONAL_ALTERNATE;
+    descs[1] = drape_vertex_default_desc();
+    descs[1].layout.stride = 40;
+    set_attr(&descs[1].layout.position, DRAPE_VERTEX_FORMAT_FLOAT16, 0, 4);
+    set_attr(&descs[1].layout.normal, DRAPE_VERTEX_FORMAT_SNORM8, 10, 4);
+    set_attr(&descs[1].layout.tangent, DRAPE_VERTEX_FORMAT_SNORM16, 16, 4);
+    set_attr(&descs[1].layout.uv, DRAPE_VERTEX_FORMAT_UNORM16, 26, 2);
+    set_attr(&descs[1].layout.color, DRAPE_VERTEX_FORMAT_UNORM8, 32, 4);
+    assert_int_equal(drape_vertex_get_preset(DRAPE_VERTEX_PRESET_UNREAL, &descs[1].convention), DRAPE_OK);
+    descs[1].diagonal = DRAPE_VERTEX_DIAGONAL_BACKWARD;
+    descs[2] = drape_vertex_default_desc();
+    descs[2].layout.stride = 52;
+    set_attr(&descs[2].layout.position, DRAPE_VERTEX_FORMAT_FLOAT32, 4, 3);
+    set_attr(&descs[2].layout.normal, DRAPE_VERTEX_FORMAT_FLOAT16, 16, 3);
+    set_attr(&descs[2].layout.tangent, DRAPE_VERTEX_FORMAT_FLOAT32, 24, 3);
+    set_attr(&descs[2].layout.uv, DRAPE_VERTEX_FORMAT_FLOAT16, 36, 2);
+    set_attr(&descs[2].layout.color, DRAPE_VERTEX_FORMAT_ARGB8_U32, 44, 0);
+    assert_int_equal(drape_vertex_get_preset(DRAPE_VERTEX_PRESET_GODOT, &descs[2].convention), DRAPE_OK);
+    descs[2].uv_scale[0] = -2;
+    descs[2].uv_offset[1] = (drape_real)0.25;
+    /* Recorded from the earlier implementation; print the new ones with -DDRAPE_PRINT_DIGESTS. */
+    static const uint64_t recorded[3] = {UINT64_C(0x44a9c55a403dc917), UINT64_C(0x3b776f5b8c175dd2),
+                                         UINT64_C(0xa1d1e72563081d52)};
+    for (int c = 0; c < 3; ++c) {
+        drape_vertex_grid grid = make_grid(p, m, n);
+        if (c > 0) {
+            grid.colors = colors;
+            grid.color_count = 4u * (size_t)m * (size_t)n;
+        }
+        drape_vertex_sizes sizes;
+        drape_vertex_report report;
+        assert_int_equal(drape_vertex_query(&descs[c], m, n, &sizes, &report), DRAPE_OK);
+        unsigned char* vertices = canary_buffer(sizes.vertex_bytes);
+        assert_int_equal(drape_vertex_write(&descs[c], &grid, 0, n, vertices, sizes.vertex_bytes, &report), DRAPE_OK);
+        uint32_t counts[3] = {report.nonfinite_replaced, report.clamped_values, report.fallback_frames};
+        uint64_t digest = fnv1a(UINT64_C(0xcbf29ce484222325), vertices, sizes.vertex_bytes);
+        digest = fnv1a(digest, (const unsigned char*)counts, sizeof counts);
+        assert_true(counts[0] > 0 && counts[2] > 0);
+#ifdef DRAPE_PRINT_DIGESTS
+        printf("layout %d: digest 0x%016llx (nonfinite %u, clamped %u, fallbacks %u)\n", c,
+               (unsigned long long)digest, counts[0], counts[1], counts[2]);
+        (void)recorded;
+#else
+        assert_true(digest == recorded[c]);
+#endif
+        free(vertices);
+    }
+    free(colors);
+    free(p);
+#endif
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1068,6 +1220,8 @@ int main(void)
         cmocka_unit_test(row_ranges_write_only_their_rows),
         cmocka_unit_test(tracker_writes_moved_rows_and_nothing_when_still),
         cmocka_unit_test(a_stepped_surface_writes_like_its_positions),
+        cmocka_unit_test(wide_grids_write_like_their_column_windows),
+        cmocka_unit_test(wide_grids_keep_their_recorded_bytes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
