@@ -562,20 +562,35 @@ static uint64_t real_bits(drape_real value)
     return (uint64_t)bits;
 }
 
+/* Words i of an array go to lane i % 4; four independent chains run about four times as fast as
+ * one. A single changed word still changes the result: its lane's state stays different, and each
+ * step is a bijection of either of its arguments when the other is fixed, so the combination of the
+ * lanes does too. */
+static void hash_lanes(uint64_t lane[4], const drape_real* words, size_t count)
+{
+    size_t i = 0;
+    for (; i + 4u <= count; i += 4u) {
+        lane[0] = hash_step(lane[0], real_bits(words[i]));
+        lane[1] = hash_step(lane[1], real_bits(words[i + 1u]));
+        lane[2] = hash_step(lane[2], real_bits(words[i + 2u]));
+        lane[3] = hash_step(lane[3], real_bits(words[i + 3u]));
+    }
+    for (; i < count; ++i) {
+        lane[i % 4u] = hash_step(lane[i % 4u], real_bits(words[i]));
+    }
+}
+
 static uint64_t hash_row(const drape_vertex_grid* grid, int32_t l)
 {
     int32_t m = grid->resolution[0];
-    uint64_t hash = UINT64_C(0xcbf29ce484222325) ^ (uint64_t)(uint32_t)l;
-    const drape_real* p = grid->positions + 3u * (size_t)m * (size_t)l;
-    for (size_t i = 0; i < 3u * (size_t)m; ++i) {
-        hash = hash_step(hash, real_bits(p[i]));
-    }
+    uint64_t seed = UINT64_C(0xcbf29ce484222325) ^ (uint64_t)(uint32_t)l;
+    uint64_t lane[4] = {seed, seed ^ UINT64_C(0x100000000), seed ^ UINT64_C(0x200000000),
+                        seed ^ UINT64_C(0x300000000)};
+    hash_lanes(lane, grid->positions + 3u * (size_t)m * (size_t)l, 3u * (size_t)m);
     if (grid->colors != NULL) {
-        const drape_real* c = grid->colors + 4u * (size_t)m * (size_t)l;
-        for (size_t i = 0; i < 4u * (size_t)m; ++i) {
-            hash = hash_step(hash, real_bits(c[i]));
-        }
+        hash_lanes(lane, grid->colors + 4u * (size_t)m * (size_t)l, 4u * (size_t)m);
     }
+    uint64_t hash = hash_step(hash_step(hash_step(lane[0], lane[1]), lane[2]), lane[3]);
     return hash_finish(hash);
 }
 

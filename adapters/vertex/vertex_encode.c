@@ -124,44 +124,48 @@ static void encode_float32(const vertex_stream streams[4], uint32_t components, 
     }
 }
 
-/* One component of count vertices (count <= BLOCK) in a format other than FLOAT32. */
+/* One component of count vertices (count <= BLOCK) in a format other than FLOAT32. The count is
+ * kept in a local: through the pointer, every byte stored could change it, as far as the compiler
+ * knows, which keeps the loops scalar. */
 static void encode_other(uint32_t format, const double* values, size_t count, unsigned char* out, size_t stride,
                          uint32_t* clamped)
 {
+    uint32_t over = 0;
     switch (format) {
     case DRAPE_VERTEX_FORMAT_FLOAT16:
         for (size_t i = 0; i < count; ++i) {
-            uint16_t h = drape_vx_half_from_double(clamp_counted(values[i], -HALF_MAX, HALF_MAX, clamped));
+            uint16_t h = drape_vx_half_from_double(clamp_counted(values[i], -HALF_MAX, HALF_MAX, &over));
             memcpy(out + i * stride, &h, sizeof h);
         }
         break;
     case DRAPE_VERTEX_FORMAT_SNORM8:
         for (size_t i = 0; i < count; ++i) {
-            int8_t q = (int8_t)round_to_int(127.0 * clamp_counted(values[i], -1.0, 1.0, clamped));
+            int8_t q = (int8_t)round_to_int(127.0 * clamp_counted(values[i], -1.0, 1.0, &over));
             memcpy(out + i * stride, &q, sizeof q);
         }
         break;
     case DRAPE_VERTEX_FORMAT_SNORM16:
         for (size_t i = 0; i < count; ++i) {
-            int16_t q = (int16_t)round_to_int(32767.0 * clamp_counted(values[i], -1.0, 1.0, clamped));
+            int16_t q = (int16_t)round_to_int(32767.0 * clamp_counted(values[i], -1.0, 1.0, &over));
             memcpy(out + i * stride, &q, sizeof q);
         }
         break;
     case DRAPE_VERTEX_FORMAT_UNORM8:
         for (size_t i = 0; i < count; ++i) {
-            uint8_t q = (uint8_t)round_to_int(255.0 * clamp_counted(values[i], 0.0, 1.0, clamped));
+            uint8_t q = (uint8_t)round_to_int(255.0 * clamp_counted(values[i], 0.0, 1.0, &over));
             memcpy(out + i * stride, &q, sizeof q);
         }
         break;
     case DRAPE_VERTEX_FORMAT_UNORM16:
         for (size_t i = 0; i < count; ++i) {
-            uint16_t q = (uint16_t)round_to_int(65535.0 * clamp_counted(values[i], 0.0, 1.0, clamped));
+            uint16_t q = (uint16_t)round_to_int(65535.0 * clamp_counted(values[i], 0.0, 1.0, &over));
             memcpy(out + i * stride, &q, sizeof q);
         }
         break;
     default:
         break;
     }
+    *clamped += over;
 }
 
 void drape_vx_encode_attribute(uint32_t format, const vertex_stream streams[4], uint32_t components, size_t count,

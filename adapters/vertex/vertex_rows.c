@@ -4,11 +4,12 @@
  * The grid is handled in chunks of up to CHUNK columns, each walked up its rows in
  * structure-of-arrays form: a ring of three position rows (below, at and above the current one),
  * the corner shares of the quads between them (each quad computed once, for both of its rows), the
- * frames, then one attribute component at a time into the vertex buffer. Each pass is a plain loop
- * of independent iterations that the compiler vectorises; a node whose normal or tangent does not
- * take the common path (a degenerate or extreme neighbourhood) is redone by the scalar code that
- * handles every case. The arithmetic on each value, and its order, is that of the per-node
- * definition, so the bytes do not depend on the chunking. */
+ * frames, then one attribute at a time into the vertex buffer (vertex_encode.c). Each pass is a
+ * plain loop of independent iterations that the compiler vectorises (the geometry also in an AVX2
+ * copy chosen at run time); a node whose normal or tangent does not take the common path (a
+ * degenerate or extreme neighbourhood) is redone by the scalar code that handles every case. The
+ * arithmetic on each value, and its order, is that of the per-node definition, so the bytes do not
+ * depend on the chunking or the copy. */
 #include "vertex_encode.h"
 #include "vertex_plan.h"
 
@@ -45,7 +46,7 @@ typedef double quad_values[3][CHUNK + 1];
 
 /* The state of one chunk at grid row l. */
 typedef struct row_chunk {
-    row_values rows[3];          /* ring of rows l - 1, l, l + 1 (clamped); see row_slot */
+    row_values rows[3];          /* ring of rows l - 1, l, l + 1 (clamped); see row_ring */
     uint32_t row_nonfinite[3];   /* non-finite coordinates among each slot's own nodes */
     quad_values share00;         /* quad row l towards its corners 00 and 10 (on row l) */
     quad_values share10;
