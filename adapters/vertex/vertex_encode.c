@@ -5,6 +5,7 @@
 
 #include "drape/drape_vertex.h"
 #include "vertex_half.h"
+#include "vertex_simd.h"
 
 #include <float.h>
 #include <string.h>
@@ -13,13 +14,6 @@
 /* Slack for values that are in range but for rounding (components of a unit vector). */
 #define RANGE_SLACK 1e-9
 #define BLOCK 64
-
-/* See vertex_rows.c: independent iterations, with an OR of the bits of the converted floats. */
-#if defined(DRAPE_SIMD_PRAGMAS)
-#define ENCODE_SIMD_OR_REACH _Pragma("omp simd reduction(| : reach)")
-#else
-#define ENCODE_SIMD_OR_REACH
-#endif
 
 /* value clamped to [lowest, highest], NaN to 0; *clamped counts NaN and values out of range by more
  * than the slack. Free of branches, so that the loops around it vectorise. */
@@ -75,7 +69,7 @@ static void convert_float32(const vertex_stream* stream, size_t begin, size_t bl
     } else {
         const double* restrict in = stream->values + begin;
         double factor = stream->factor, bias = stream->bias, sign = stream->sign;
-        ENCODE_SIMD_OR_REACH
+        VERTEX_SIMD("omp simd reduction(| : reach)")
         for (size_t i = 0; i < block; ++i) {
             float converted = (float)((factor * in[i] + bias) * sign);
             uint32_t bits;

@@ -12,30 +12,13 @@
  * depend on the chunking or the copy. */
 #include "vertex_encode.h"
 #include "vertex_plan.h"
+#include "vertex_simd.h"
 
 #include <float.h>
 #include <math.h>
 #include <string.h>
 
 #define CHUNK 64
-
-#if defined(__GNUC__) || defined(__clang__)
-#define VERTEX_INLINE __attribute__((always_inline)) inline
-#else
-#define VERTEX_INLINE inline
-#endif
-
-/* VERTEX_SIMD_LOOP: the loop's iterations are independent (OpenMP's simd pragma, which needs no
- * OpenMP runtime; the build passes -fopenmp-simd and defines DRAPE_SIMD_PRAGMAS, as for the core).
- * The loops read and write many arrays of the chunk, more than GCC checks for overlap at run time,
- * so without it they stay scalar; the results are the same either way. */
-#if defined(DRAPE_SIMD_PRAGMAS)
-#define VERTEX_SIMD_LOOP _Pragma("omp simd")
-#define VERTEX_SIMD_SUM_RARE _Pragma("omp simd reduction(+ : rare)")
-#else
-#define VERTEX_SIMD_LOOP
-#define VERTEX_SIMD_SUM_RARE
-#endif
 
 /* One grid row of a chunk at columns k0 - 1 .. k0 + count (clamped to the grid), as
  * [axis][column - k0 + 1]; non-finite coordinates read as 0. */
@@ -138,7 +121,7 @@ static VERTEX_INLINE void quad_shares(row_values* r0, row_values* r1, size_t qua
     double* restrict s11x = (*s11)[0];
     double* restrict s11y = (*s11)[1];
     double* restrict s11z = (*s11)[2];
-    VERTEX_SIMD_LOOP
+    VERTEX_SIMD("omp simd")
     for (size_t j = 0; j < quads; ++j) {
         double p00x = x0[j], p00y = y0[j], p00z = z0[j];
         double p10x = x0[j + 1u], p10y = y0[j + 1u], p10z = z0[j + 1u];
@@ -361,7 +344,7 @@ static VERTEX_INLINE void frames_common(row_chunk* chunk, const frame_inputs* in
     double* restrict tangent_squares = chunk->tangent_square;
     /* Counted in a double, so that the sum vectorises with the rest (the count is exact). */
     double rare = 0.0;
-    VERTEX_SIMD_SUM_RARE
+    VERTEX_SIMD("omp simd reduction(+ : rare)")
     for (size_t i = 0; i < count; ++i) {
         /* As share_sum(). */
         double nx = 0.0 + l11x[i] + l01x[i] + u10x[i] + u00x[i];
@@ -469,22 +452,6 @@ static VERTEX_INLINE void chunk_step_body(row_chunk* chunk, const vertex_plan* p
     }
 }
 
-/* VERTEX_AVX2: the build carries an AVX2 copy of chunk_step_body(), taken when the CPU has AVX2.
- * Only for x86 with SSE arithmetic (an x87 build would then depend on the machine), under GCC or
- * clang (the target attribute and __builtin_cpu_supports, which reads the CPU model the compiler's
- * runtime detected at start-up), and only when the build's own target lacks AVX2. Both copies do
- * the same IEEE operations on each value in the same order (no FMA: -ffp-contract=off holds in
- * both), so their bytes are identical. -DDRAPE_NO_DISPATCH leaves the copy out. */
-#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__)) && \
-    defined(__SSE2_MATH__) && !defined(__AVX2__) && !defined(DRAPE_NO_DISPATCH)
-#define VERTEX_AVX2 1
-/* A macro, so that no line starts with "static __attribute__" (the amalgamation takes the name
- * before the first parenthesis of a static line for the function's). */
-#define VERTEX_TARGET_AVX2 __attribute__((target("avx2")))
-#else
-#define VERTEX_AVX2 0
-#endif
-
 static void chunk_step_baseline(row_chunk* chunk, const vertex_plan* plan, const drape_real* positions, int32_t k0,
                                 size_t count, int32_t l, const row_ring* ring, int32_t load, int slot)
 {
@@ -514,23 +481,14 @@ static void chunk_step(int wide, row_chunk* chunk, const vertex_plan* plan, cons
     chunk_step_baseline(chunk, plan, positions, k0, count, l, ring, load, slot);
 }
 
-static int cpu_has_avx2(void)
-{
-#if VERTEX_AVX2
-    return __builtin_cpu_supports("avx2") != 0;
-#else
-    return 0;
-#endif
-}
-
 /* ---- Engine space and output ---------------------------------------------------------------- */
 
 /* Writes an attribute whose engine component e (e < 3) is factor[e] drape[axis[e]] + 0, times sign
  * for the first `signed_components`: the signed permutation of the axes, times a scale. The product
  * is the one the per-node definition rounds (scale (sign v) = (sign scale) v, exactly), and adding
  * +0 turns a -0 into +0, so that equal inputs give equal bytes. A fourth component is w. */
-static void put_attribute(const vertex_attr* attr, const vertex_plan* plan, const double* const drape[3], double scale,
-                          size_t count, unsigned char* first, size_t vertex_stride, double sign,
+static void put_attribute(const vertex_attr* attr, const vertex_plan* plan, const double* const drape[3],
+                          double scale, size_t count, unsigned char* first, size_t vertex_stride, double sign,
                           uint32_t signed_components, double w, uint32_t* clamped)
 {
     vertex_stream streams[4];
@@ -547,8 +505,9 @@ static void put_attribute(const vertex_attr* attr, const vertex_plan* plan, cons
 
 /* Writes nodes [k0, k0 + count) of row l, whose frames are in chunk (when the plan needs them).
  * first is the first vertex of node [k0, l]. */
-static void chunk_output(const vertex_plan* plan, row_chunk* chunk, row_values* at, const drape_real* colors,
-                         int32_t k0, int32_t l, double v, size_t count, unsigned char* first, vertex_counts* counts)
+static void chunk_output(const vertex_plan* plan, row_chunk* chunk, row_values* at,
+                         const drape_real* colors, int32_t k0, int32_t l, double v, size_t count, unsigned char* first,
+                         vertex_counts* counts)
 {
     const vertex_attr* attr = plan->attr;
     size_t vertex_stride = (size_t)plan->stride * plan->copies;
@@ -631,7 +590,7 @@ void drape_vx_write_rows(const vertex_plan* plan, const drape_real* positions, c
     int32_t m = plan->m;
     int32_t n = plan->n;
     double v_step = plan->uv_scale[1] / (double)(n - 1);
-    int wide = cpu_has_avx2();
+    int wide = drape_vx_wide();
     if (row_begin >= row_end) {
         return;
     }
