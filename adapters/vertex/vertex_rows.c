@@ -315,8 +315,8 @@ static inline double share_sum(const frame_inputs* in, int a, size_t i)
 }
 
 /* The common path of the normals and tangents of the chunk's nodes on row l, with the squared
- * lengths that tell frames_rare() which nodes it must redo. It reads through plain pointers, which
- * GCC vectorises where it does not the arrays. */
+ * lengths that tell frames_rare() which nodes it must redo. One vectorised loop (the omp simd
+ * pragma: the loop touches more arrays than GCC checks for overlap at run time). */
 static VERTEX_INLINE void frames_common(row_chunk* chunk, const frame_inputs* in, size_t count)
 {
     const double* kx = (*in->at)[0];
