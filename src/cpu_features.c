@@ -1,9 +1,9 @@
-/* Run-time CPU feature detection for the force kernels' dispatch: cpuid and xgetbv read
- * directly (cpuid.h is inline assembly, so the core still links against nothing). */
-#include "cpu_features.h"
-#include "vectorize.h"
+/* drape_cpu_has_avx2: run-time CPU feature detection for the kernels' copies (src/vectorize.h).
+ * cpuid and xgetbv are read directly (cpuid.h is inline assembly), so the core still links
+ * against nothing, and nothing is cached in global state. */
+#include "drape/drape.h"
 
-#if DRAPE_AVX2_KERNELS
+#if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
 #include <cpuid.h>
 #include <stdint.h>
 
@@ -15,7 +15,7 @@ static uint64_t extended_control_register0(void)
     return ((uint64_t)high << 32) | low;
 }
 
-int drape_cpu_offers_avx2(void)
+int32_t drape_cpu_has_avx2(void)
 {
     unsigned int eax, ebx, ecx, edx;
     if (!__get_cpuid(1, &eax, &ebx, &ecx, &edx)) return 0;
@@ -27,5 +27,5 @@ int drape_cpu_offers_avx2(void)
     return (ebx & (1u << 5)) != 0; /* leaf 7, ebx bit 5: AVX2 */
 }
 #else
-int drape_cpu_offers_avx2(void) { return 0; }
+int32_t drape_cpu_has_avx2(void) { return 0; }
 #endif

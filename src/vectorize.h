@@ -1,6 +1,6 @@
 /* How the core asks the compiler for vector code: the independent-iterations pragma, forced
  * inlining, and the AVX2 copies of the hot kernels that the world selects at run time when the
- * CPU has AVX2 (src/cpu_features.c). Both copies do the same IEEE operations on each node, in
+ * CPU has AVX2 (drape_cpu_has_avx2, src/cpu_features.c). Both copies do the same IEEE operations on each node, in
  * the same order, so their results are bit-identical; only the width of the vectors differs.
  * (No FMA: the build's -ffp-contract=off holds in both copies.) */
 #ifndef DRAPE_VECTORIZE_H

@@ -1,10 +1,10 @@
 /* The world: defaults, memory size and layout, creation, surface slots and handles. */
 #include "world.h"
 
-#include "cpu_features.h"
 #include "effects.h"
 #include "integrators.h"
 #include "model.h"
+#include "vectorize.h"
 
 #include <string.h>
 
@@ -224,7 +224,9 @@ drape_result drape_world_create(const drape_world_def* def, void* memory, size_t
         world->constraints[i].next = i + 2 <= def->constraint_capacity ? i + 2 : 0;
     }
     world->free_constraint = def->constraint_capacity ? 1 : 0;
-    world->model_flags = def->vector_instructions == DRAPE_VECTORS_AUTO && drape_cpu_offers_avx2() ? MODEL_WIDE : 0u;
+    world->model_flags = DRAPE_AVX2_KERNELS && def->vector_instructions == DRAPE_VECTORS_AUTO && drape_cpu_has_avx2()
+                             ? MODEL_WIDE
+                             : 0u;
     drape_memory_pool_init(&world->pool, cursor, pool_bytes(def), relocate_surface, world);
     world->bytes = needed;
     world->cookie = WORLD_COOKIE;

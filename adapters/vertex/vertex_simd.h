@@ -2,6 +2,8 @@
 #ifndef DRAPE_VERTEX_SIMD_H
 #define DRAPE_VERTEX_SIMD_H
 
+#include <drape/drape.h>
+
 /// VERTEX_INLINE: the layers of a kernel that must be inlined into each copy of it.
 #if defined(__GNUC__) || defined(__clang__)
 #define VERTEX_INLINE __attribute__((always_inline)) inline
@@ -21,8 +23,8 @@
 
 /// VERTEX_AVX2: the build carries AVX2 copies of the hot loops, taken when the CPU has AVX2. Only
 /// for x86 with SSE arithmetic (an x87 build would then depend on the machine), under GCC or clang
-/// (the target attribute and __builtin_cpu_supports, which reads the CPU model the compiler's
-/// runtime detected at start-up), and only when the build's own target lacks AVX2. Both copies do
+/// (the target attribute), and only when the build's own target lacks AVX2; the CPU is asked
+/// through the core's drape_cpu_has_avx2 (cpuid, no compiler runtime). Both copies do
 /// the same IEEE operations on each value in the same order (no FMA: -ffp-contract=off holds in
 /// both), so their bytes are identical. -DDRAPE_NO_DISPATCH leaves the copies out.
 #if (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__)) && \
@@ -39,7 +41,7 @@
 static inline int drape_vx_wide(void)
 {
 #if VERTEX_AVX2
-    return __builtin_cpu_supports("avx2") != 0;
+    return drape_cpu_has_avx2() != 0;
 #else
     return 0;
 #endif

@@ -13,7 +13,7 @@ extern "C" {
 
 /// Library version as numbers; DRAPE_VERSION packs them as (major << 16) | (minor << 8) | patch.
 #define DRAPE_VERSION_MAJOR 0
-#define DRAPE_VERSION_MINOR 1
+#define DRAPE_VERSION_MINOR 2
 #define DRAPE_VERSION_PATCH 0
 #define DRAPE_VERSION ((DRAPE_VERSION_MAJOR << 16) | (DRAPE_VERSION_MINOR << 8) | DRAPE_VERSION_PATCH)
 
@@ -38,6 +38,7 @@ extern "C" {
 typedef double drape_real;
 #define drape_version drape_version_f64
 #define drape_real_size drape_real_size_f64
+#define drape_cpu_has_avx2 drape_cpu_has_avx2_f64
 #define drape_result_string drape_result_string_f64
 #define drape_default_world_def drape_default_world_def_f64
 #define drape_default_surface_def drape_default_surface_def_f64
@@ -94,6 +95,9 @@ DRAPE_API uint32_t drape_version(void);
 
 /// sizeof(drape_real) of the library actually linked: 4 or 8.
 DRAPE_API uint32_t drape_real_size(void);
+/// 1 if the CPU and the operating system support AVX2 (x86 only: cpuid and xgetbv, read at each
+/// call); else 0. DRAPE_VECTORS_AUTO runs the kernels' AVX2 copies when this build has them and this is 1.
+DRAPE_API int32_t drape_cpu_has_avx2(void);
 
 /// Log severities passed to the log callback.
 #define DRAPE_LOG_ERROR 0
@@ -130,6 +134,7 @@ typedef void drape_finish_task_fn(void* token, void* user);
 
 /// Vector instructions of the force kernels (drape_world_def.vector_instructions). Both choices
 /// give bit-identical results; AUTO is faster where the CPU has more than the build targets.
+/// (Added in 0.2, with drape_world_counters.avx2_kernels and drape_cpu_has_avx2.)
 #define DRAPE_VECTORS_AUTO 0     ///< the widest the CPU offers of those the build carries (x86: AVX2, found by cpuid)
 #define DRAPE_VECTORS_BASELINE 1 ///< only those of the build's target (SSE2 on x86-64 by default)
 

@@ -19,8 +19,11 @@
 extern "C" {
 #endif
 
-/// Layout version this header describes; version 1 holds every function of drape.h 0.1 (33).
-#define DRAPE_API_TABLE_VERSION 1u
+/// Layout version this header describes; version 1 holds every function of drape.h 0.1 (33),
+/// version 2 adds drape_cpu_has_avx2 (drape 0.2). Before 1.0 a minor version may also add fields
+/// at the end of a def or info struct (0.2: drape_world_def.vector_instructions and
+/// drape_world_counters.avx2_kernels): check library_version against the header you built with.
+#define DRAPE_API_TABLE_VERSION 2u
 
 #ifdef DRAPE_DOUBLE
 #define drape_get_api_table drape_get_api_table_f64
@@ -113,6 +116,9 @@ typedef struct drape_api_table {
     drape_result (*surface_clear_constraints)(drape_world* world, drape_surface_id surface);
     /// drape_surface_wake.
     drape_result (*surface_wake)(drape_world* world, drape_surface_id surface);
+    /* version 2 */
+    /// drape_cpu_has_avx2.
+    int32_t (*cpu_has_avx2)(void);
     /* Later versions append their functions here, never above. */
 } drape_api_table;
 
