@@ -16,17 +16,32 @@
 /* Every array is rounded up to whole MEMORY_ALIGN bytes. */
 static size_t array_bytes(int32_t count) { return memory_align(sizeof(drape_real) * (size_t)count); }
 
+/* The per-node arrays take an odd number of 64-byte lines each, so that the same node of
+ * successive arrays falls in different L1 sets. With strides that are a multiple of 4 KB (a
+ * 64 x 64 or 128 x 128 float grid) the kernels' 60-odd streams all met in the same sets and
+ * thrashed them: those sizes ran 1.7x to 1.9x slower per node than 100 x 100. */
+#define NODE_ARRAY_SLACK 128 /* the most node_array_bytes adds to an array's own bytes */
+static size_t node_array_bytes(int32_t count)
+{
+    const size_t lines = (sizeof(drape_real) * (size_t)count + 63) / 64;
+    return 64 * (lines | 1u);
+}
+
 static int32_t band_count_of(int32_t n) { return (n + SURFACE_BAND_ROWS - 1) / SURFACE_BAND_ROWS; }
 
 size_t drape_surface_bytes(int32_t m, int32_t n)
 {
     const int32_t count = m * n, bands = band_count_of(n);
-    return memory_align(sizeof(surface)) + NODE_ARRAYS * array_bytes(count) + array_bytes(9 * m * bands) +
+    return memory_align(sizeof(surface)) + NODE_ARRAYS * node_array_bytes(count) + array_bytes(9 * m * bands) +
            3 * array_bytes(m) + 3 * array_bytes(n) + memory_align(sizeof(double) * (size_t)bands) +
            memory_align(sizeof(int32_t) * (size_t)bands);
 }
 
-size_t drape_surface_bytes_fixed(void) { return memory_align(sizeof(surface)) + ALL_ARRAYS * MEMORY_ALIGN + 2 * MEMORY_ALIGN; }
+size_t drape_surface_bytes_fixed(void)
+{
+    return memory_align(sizeof(surface)) + NODE_ARRAYS * NODE_ARRAY_SLACK + (ALL_ARRAYS - NODE_ARRAYS) * MEMORY_ALIGN +
+           2 * MEMORY_ALIGN;
+}
 
 /* With m, n >= 3 and B = ceil(n / 16) bands: 9 m B <= 9 m n / 16 + 9 m, 9 m + 3 m <= 4 m n,
  * 3 n <= m n and the 12 bytes a band <= one real a node, so NODE_ARRAYS + 7 reals a node bound
@@ -36,7 +51,7 @@ size_t drape_surface_bytes_per_node(void) { return sizeof(drape_real) * (NODE_AR
 void drape_surface_layout(surface* s)
 {
     unsigned char* cursor = (unsigned char*)s + memory_align(sizeof(surface));
-    const size_t node = array_bytes(s->count), column = array_bytes(s->m), rowb = array_bytes(s->n);
+    const size_t node = node_array_bytes(s->count), column = array_bytes(s->m), rowb = array_bytes(s->n);
 #define TAKE(field, bytes) (field = (drape_real*)(void*)cursor, cursor += (bytes))
     TAKE(s->x, node); TAKE(s->y, node); TAKE(s->z, node);
     TAKE(s->vx, node); TAKE(s->vy, node); TAKE(s->vz, node);
