@@ -44,8 +44,8 @@ static DRAPE_ALWAYS_INLINE void euler_update(surface* s, drape_real h, int32_t b
  * special (w is a velocity). The first step starts from r(-h) = r(0) - v(0) h + a(0) h^2 / 2,
  * i.e. w = v + a h / 2, which makes it second order. */
 static DRAPE_ALWAYS_INLINE void verlet_axis(drape_real* restrict r, drape_real* restrict w, drape_real* restrict v,
-                               const drape_real* restrict f, const drape_real* restrict inv_mass, int32_t begin,
-                               int32_t end, drape_real h, int started)
+                                            const drape_real* restrict f, const drape_real* restrict inv_mass,
+                                            int32_t begin, int32_t end, drape_real h, int started)
 {
     const drape_real half_h = h / 2;
     for (int32_t i = begin; i < end; ++i) {
@@ -92,9 +92,11 @@ static DRAPE_ALWAYS_INLINE void clamp_speed(surface* s, drape_real h, int32_t be
     }
 }
 
-/* One substep is three passes over row bands, each band independent of the others:
- * stress (geometry and energy), then gather with the field forces, then the update; point
- * forces and pins, which touch single nodes, run between them on the calling thread. */
+/* What the band tasks of one substep share. A substep is two passes over the row bands, each
+ * band independent of the others: stress (geometry and energy), then gather with the field
+ * forces, fused with the point forces, the update, the pins and the guard's sums of the band's
+ * own nodes. A custom effect or the semi-implicit solve, which need the whole surface between
+ * the force and the update, split the second pass (run_substeps). */
 typedef struct substep_work {
     drape_world* world;
     surface* s;
