@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
-# CI step: cppcheck and clang-tidy over src/ and adapters/ (# clang-tidy in float only here, to keep CI short: cppcheck checks both precisions' configurations.
-TIDY_PRECISIONS=float make static-analysis; configuration in
-# .clang-tidy, tests/dist/cppcheck-suppressions.txt and tests/dist/clang-tidy-baseline.txt).
+# CI step: cppcheck and clang-tidy over src/ and adapters/ (configuration in .clang-tidy,
+# tests/dist/cppcheck-suppressions.txt and tests/dist/clang-tidy-baseline.txt).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 export DEBIAN_FRONTEND=noninteractive
