@@ -12,9 +12,9 @@ cxx=${CXX:-c++}
 work="$build/amalgamation"
 dist="$build/dist"
 strict="-std=c99 -pedantic -Wall -Wextra -Werror"
-# The project's warning set (Makefile WARN) without -Wshadow: in one translation unit the
-# adapters' parameters named "surface" shadow the core's private typedef of that name.
-project_warn="-Wall -Wextra -pedantic -Wmissing-prototypes -Wstrict-prototypes -Wconversion -Wdouble-promotion -Wno-sign-conversion -Werror"
+# The project's warning set (Makefile WARN), -Wshadow included: the adapters call the handle
+# surface_id, so nothing in the one translation unit shadows the core's private typedef surface.
+project_warn="-Wall -Wextra -pedantic -Wmissing-prototypes -Wstrict-prototypes -Wshadow -Wconversion -Wdouble-promotion -Wno-sign-conversion -Werror"
 fp="-ffp-contract=off -fno-math-errno"
 
 sh tests/dist/amalgamate.sh "$dist"
