@@ -16,6 +16,13 @@ OPT     ?= -O2
 # (the default is the portable baseline of the compiler's target).
 ARCH    ?=
 
+# ASSERTS=0 compiles the core's internal checks (src/check.h) out with -DNDEBUG; the default keeps
+# them (they sit on per-call and per-band paths, never per node), and the tests expect them.
+ASSERTS ?= 1
+ifeq ($(ASSERTS),0)
+CORE_ASSERTS := -DNDEBUG
+TEST_ASSERTS := -DDRAPE_NO_ASSERTS
+endif
 WARN    := -Wall -Wextra -pedantic -Wmissing-prototypes -Wstrict-prototypes -Wshadow -Wconversion \
            -Wdouble-promotion -Wno-sign-conversion
 ifeq ($(WERROR),1)
@@ -27,7 +34,7 @@ override BUILD := $(BUILD)/sanitize
 BASE    += -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 LDSAN   := -fsanitize=address,undefined
 endif
-CFLAGS_CORE   := $(BASE) $(WARN) -fvisibility=hidden -DDRAPE_BUILD_SHARED -Isrc -O3 -fno-trapping-math -fopenmp-simd -DDRAPE_SIMD_PRAGMAS
+CFLAGS_CORE   := $(BASE) $(WARN) $(CORE_ASSERTS) -fvisibility=hidden -DDRAPE_BUILD_SHARED -Isrc -O3 -fno-trapping-math -fopenmp-simd -DDRAPE_SIMD_PRAGMAS
 CFLAGS_SAMPLE := $(BASE) $(WARN) -D_POSIX_C_SOURCE=200809L
 LDLIBS        := -lm -lpthread $(LDSAN)
 
@@ -104,11 +111,11 @@ cmocka:
 
 $(BUILD)/tests/%_f64: tests/%_f64.c $(wildcard tests/*.h) $(LIB64) $(LIBSAMPLES) | cmocka
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_SAMPLE) -DDRAPE_DOUBLE -Isrc -Isamples/common -Itests -o $@ $< $(LIB64) $(LDLIBS) -lcmocka
+	$(CC) $(CFLAGS_SAMPLE) $(TEST_ASSERTS) -DDRAPE_DOUBLE -Isrc -Isamples/common -Itests -o $@ $< $(LIB64) $(LDLIBS) -lcmocka
 
 $(BUILD)/tests/%: tests/%.c $(wildcard tests/*.h) $(LIB32) $(LIBSAMPLES) | cmocka
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_SAMPLE) -Isamples/common -Itests -o $@ $< $(LIBSAMPLES) $(LIB32) $(LDLIBS) -lcmocka
+	$(CC) $(CFLAGS_SAMPLE) $(TEST_ASSERTS) -Isamples/common -Itests -o $@ $< $(LIBSAMPLES) $(LIB32) $(LDLIBS) -lcmocka
 
 # The core may call nothing outside this subset of the C library: no allocator, no stdio,
 # no threads. nm lists the undefined symbols of every core object.

@@ -21,7 +21,4 @@ void drape_effects_apply_pins(const drape_world* world, surface* s, int32_t firs
 /// must not miss it).
 int drape_effects_pending(const drape_world* world, const surface* s);
 
-/// Returns a list of constraint records to the world's free list.
-void drape_effects_release_constraints(drape_world* world, uint32_t* head, uint32_t* tail, int32_t* count);
-
 #endif

@@ -2,6 +2,7 @@
  * then the update of the chosen scheme, then pins again so held nodes end exactly in place. */
 #include "integrators.h"
 
+#include "check.h"
 #include "effects.h"
 #include "model.h"
 #include "semi_implicit.h"
@@ -109,6 +110,7 @@ typedef struct substep_work {
 
 static void band_nodes(const surface* s, int32_t band, int32_t* first, int32_t* last)
 {
+    DRAPE_ASSERT(band >= 0 && band < s->band_count);
     *first = band * SURFACE_BAND_ROWS * s->m;
     *last = *first + SURFACE_BAND_ROWS * s->m < s->count ? *first + SURFACE_BAND_ROWS * s->m : s->count;
 }
@@ -117,6 +119,8 @@ static void stress_task(int32_t begin, int32_t end, uint32_t worker, void* conte
 {
     (void)worker;
     substep_work* work = (substep_work*)context;
+    /* The task callbacks are the caller's: a range outside [0, band_count) would write past the arrays. */
+    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= work->s->band_count);
     surface* s = work->s;
     for (int32_t b = begin; b < end; ++b) {
         if (work->save) {
@@ -151,6 +155,7 @@ static void gather_task(int32_t begin, int32_t end, uint32_t worker, void* conte
 {
     (void)worker;
     substep_work* work = (substep_work*)context;
+    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= work->s->band_count);
     surface* s = work->s;
     for (int32_t b = begin; b < end; ++b) {
         const int32_t r0 = b * SURFACE_BAND_ROWS, r1 = r0 + SURFACE_BAND_ROWS < s->n ? r0 + SURFACE_BAND_ROWS : s->n;
@@ -170,6 +175,7 @@ static void update_task(int32_t begin, int32_t end, uint32_t worker, void* conte
 {
     (void)worker;
     substep_work* work = (substep_work*)context;
+    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= work->s->band_count);
     int32_t first, last, unused;
     band_nodes(work->s, begin, &first, &unused);
     band_nodes(work->s, end - 1, &unused, &last);
@@ -180,6 +186,7 @@ static void check_task(int32_t begin, int32_t end, uint32_t worker, void* contex
 {
     (void)worker;
     substep_work* work = (substep_work*)context;
+    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= work->s->band_count);
     for (int32_t b = begin; b < end; ++b) drape_guard_sum_band(work->s, b, 1, work->flags & MODEL_WIDE);
 }
 
@@ -335,8 +342,7 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
         s->rejected_steps += 1;
         if (substeps >= s->max_substeps) {
             s->failed_steps += 1;
-            return drape_world_fail(world, DRAPE_ERROR_UNSTABLE, "drape_world_step",
-                                    "a surface stayed unstable at its max_substeps; its last good state is kept");
+            return drape_world_fail(world, DRAPE_ERROR_UNSTABLE, "drape_world_step", DRAPE_MESSAGE_UNSTABLE);
         }
         /* Four times the substeps, not two: a retry just at the limit would grow slowly. */
         substeps = substeps <= s->max_substeps / 4 ? substeps * 4 : s->max_substeps;

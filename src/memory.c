@@ -1,6 +1,8 @@
 /* The block pool: first fit over gaps, merging of neighbours, compaction as the last resort. */
 #include "memory.h"
 
+#include "check.h"
+
 #include <string.h>
 
 typedef struct block_header {
@@ -28,10 +30,19 @@ static block_header* block_at(const memory_pool* pool, size_t offset)
     return (block_header*)(void*)(pool->base + offset);
 }
 
+/* A block header that the walk over the pool may trust: inside the used part, whole. */
+static int block_sane(const memory_pool* pool, size_t offset)
+{
+    const block_header* block = block_at(pool, offset);
+    return offset % MEMORY_ALIGN == 0 && block->size >= HEADER_BYTES && block->size % MEMORY_ALIGN == 0 &&
+           block->size <= pool->top - offset && (block->live == 0 || block->live == 1);
+}
+
 static void compact(memory_pool* pool)
 {
     size_t read = 0, write = 0;
     while (read < pool->top) {
+        DRAPE_ASSERT(block_sane(pool, read));
         block_header* block = block_at(pool, read);
         size_t size = block->size;
         if (block->live) {
@@ -71,6 +82,7 @@ unsigned char* drape_memory_pool_alloc(memory_pool* pool, size_t payload_bytes, 
     size_t size = drape_memory_block_cost(payload_bytes);
     if (size > pool->capacity - pool->live_bytes) return NULL;
     for (size_t offset = 0; offset < pool->top; offset += block_at(pool, offset)->size) {
+        DRAPE_ASSERT(block_sane(pool, offset));
         block_header* block = block_at(pool, offset);
         if (!block->live && block->size >= size) return take(pool, offset, size, owner);
     }
@@ -81,12 +93,16 @@ unsigned char* drape_memory_pool_alloc(memory_pool* pool, size_t payload_bytes, 
 
 void drape_memory_pool_free(memory_pool* pool, unsigned char* payload)
 {
+    DRAPE_ASSERT(payload >= pool->base + HEADER_BYTES && payload <= pool->base + pool->top);
     block_header* block = (block_header*)(void*)(payload - HEADER_BYTES);
+    DRAPE_ASSERT(block_sane(pool, (size_t)(payload - HEADER_BYTES - pool->base)) && block->live == 1);
+    DRAPE_ASSERT(pool->live_bytes >= block->size);
     block->live = 0;
     pool->live_bytes -= block->size;
     /* Merge runs of free blocks and drop a free tail, so that an empty pool is one gap again. */
     size_t offset = 0, last_live_end = 0;
     while (offset < pool->top) {
+        DRAPE_ASSERT(block_sane(pool, offset));
         block_header* current = block_at(pool, offset);
         if (!current->live) {
             size_t next = offset + current->size;

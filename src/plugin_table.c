@@ -44,6 +44,7 @@ static const drape_api_table api_table = {
     .surface_clear_constraints = drape_surface_clear_constraints,
     .surface_wake = drape_surface_wake,
     .cpu_has_avx2 = drape_cpu_has_avx2,
+    .message_string = drape_message_string,
 };
 
 const drape_api_table* drape_get_api_table(uint32_t requested_version)

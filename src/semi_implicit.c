@@ -200,18 +200,13 @@ static void stiffness_times(const surface* s, int curvature, const drape_real* c
     }
 }
 
-static int pin_active(const constraint_record* c, int64_t iteration)
-{
-    return iteration >= c->from && (c->until < 0 || iteration < c->until);
-}
-
 /* Pinned nodes keep dv = 0: their rows drop out of the system. */
 static void zero_pinned(const drape_world* world, const surface* s, uint32_t effects, drape_real* const v[3])
 {
     if (!(effects & EFFECT_PINS)) return;
-    for (uint32_t r = s->pin_head; r != 0; r = world->constraints[r - 1].next) {
-        const constraint_record* c = &world->constraints[r - 1];
-        if (pin_active(c, s->iteration)) v[0][c->node] = v[1][c->node] = v[2][c->node] = 0;
+    for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
+         c = drape_constraints_next(&world->constraints, c)) {
+        if (drape_constraint_active(c, s->iteration)) v[0][c->node] = v[1][c->node] = v[2][c->node] = 0;
     }
 }
 

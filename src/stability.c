@@ -289,8 +289,8 @@ int drape_guard_accept(const drape_world* world, const surface* s, const guard_b
     const double root_moved = sqrt(sums.moved);
     double sources = root_moved * (g * sqrt(mass) + fluid * (wind * sqrt(mass) + sqrt(2 * sums.kinetic)));
     if (effects & EFFECT_FORCES) {
-        for (uint32_t r = s->force_head; r != 0; r = world->constraints[r - 1].next) {
-            const constraint_record* c = &world->constraints[r - 1];
+        for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->forces); c;
+             c = drape_constraints_next(&world->constraints, c)) {
             const int32_t i = c->node;
             const double dx = (double)(s->x[i] - s->backup[0][i]), dy = (double)(s->y[i] - s->backup[1][i]),
                          dz = (double)(s->z[i] - s->backup[2][i]);

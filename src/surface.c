@@ -1,162 +1,141 @@
-/* Surfaces: memory layout, initial state, and the calls that read and write their state. */
+/* Surfaces: every public drape_surface_* call (create, destroy, handles, the state's getters and
+ * setters, energy, teleport, pins and forces) and the surface def's defaults. The memory layout
+ * and initial state are in surface_layout.c; the constraint records in constraints.c. */
 #include "surface.h"
 
+#include "constraints.h"
 #include "model.h"
 #include "stability.h"
 #include "world.h"
 
 #include <string.h>
 
-/* Per-node arrays: x y z, v, previous r, rest r, G0, B0, force, normal (24), inverse mass (1),
- * the 15 stress arrays, the guard's 9 backups and the semi-implicit solver's 9 vectors. */
-#define NODE_ARRAYS 58
-#define EDGE_ARRAYS 6  /* area, w, w2nd along x1 (m) and along x2 (n) */
-#define ALL_ARRAYS (NODE_ARRAYS + 1 + EDGE_ARRAYS + 2) /* + band scratch, band energy and count */
+/* ---- defaults and creation ---- */
 
-/* Every array is rounded up to whole MEMORY_ALIGN bytes. */
-static size_t array_bytes(int32_t count) { return memory_align(sizeof(drape_real) * (size_t)count); }
-
-/* The per-node arrays take an odd number of 64-byte lines each, so that the same node of
- * successive arrays falls in different L1 sets. With strides that are a multiple of 4 KB (a
- * 64 x 64 or 128 x 128 float grid) the kernels' 60-odd streams all met in the same sets and
- * thrashed them: those sizes ran 1.7x to 1.9x slower per node than 100 x 100. */
-#define NODE_ARRAY_SLACK 128 /* the most node_array_bytes adds to an array's own bytes */
-static size_t node_array_bytes(int32_t count)
+drape_material drape_default_material(void)
 {
-    const size_t lines = (sizeof(drape_real) * (size_t)count + 63) / 64;
-    return 64 * (lines | 1u);
-}
-
-static int32_t band_count_of(int32_t n) { return (n + SURFACE_BAND_ROWS - 1) / SURFACE_BAND_ROWS; }
-
-size_t drape_surface_bytes(int32_t m, int32_t n)
-{
-    const int32_t count = m * n, bands = band_count_of(n);
-    return memory_align(sizeof(surface)) + NODE_ARRAYS * node_array_bytes(count) + array_bytes(9 * m * bands) +
-           3 * array_bytes(m) + 3 * array_bytes(n) + memory_align(sizeof(double) * (size_t)bands) +
-           memory_align(sizeof(int32_t) * (size_t)bands);
-}
-
-size_t drape_surface_bytes_fixed(void)
-{
-    return memory_align(sizeof(surface)) + NODE_ARRAYS * NODE_ARRAY_SLACK + (ALL_ARRAYS - NODE_ARRAYS) * MEMORY_ALIGN +
-           2 * MEMORY_ALIGN;
-}
-
-/* With m, n >= 3 and B = ceil(n / 16) bands: 9 m B <= 9 m n / 16 + 9 m, 9 m + 3 m <= 4 m n,
- * 3 n <= m n and the 12 bytes a band <= one real a node, so NODE_ARRAYS + 7 reals a node bound
- * everything and surface_bytes <= fixed + count * per_node for every shape. */
-size_t drape_surface_bytes_per_node(void) { return sizeof(drape_real) * (NODE_ARRAYS + 7); }
-
-void drape_surface_layout(surface* s)
-{
-    unsigned char* cursor = (unsigned char*)s + memory_align(sizeof(surface));
-    const size_t node = node_array_bytes(s->count), column = array_bytes(s->m), rowb = array_bytes(s->n);
-#define TAKE(field, bytes) (field = (drape_real*)(void*)cursor, cursor += (bytes))
-    TAKE(s->x, node); TAKE(s->y, node); TAKE(s->z, node);
-    TAKE(s->vx, node); TAKE(s->vy, node); TAKE(s->vz, node);
-    TAKE(s->wx, node); TAKE(s->wy, node); TAKE(s->wz, node);
-    TAKE(s->rx, node); TAKE(s->ry, node); TAKE(s->rz, node);
-    TAKE(s->fx, node); TAKE(s->fy, node); TAKE(s->fz, node);
-    TAKE(s->nx, node); TAKE(s->ny, node); TAKE(s->nz, node);
-    TAKE(s->inv_mass, node);
-    for (int a = 0; a < 9; ++a) TAKE(s->backup[a], node);
-    for (int a = 0; a < 9; ++a) TAKE(s->solver[a], node);
+    drape_material material;
+    memset(&material, 0, sizeof material);
+    material.density = (drape_real)0.2;
     for (int a = 0; a < 3; ++a) {
-        TAKE(s->g0[a], node); TAKE(s->b0[a], node);
-        TAKE(s->stress.p1[a], node); TAKE(s->stress.p2[a], node);
-        TAKE(s->stress.q11[a], node); TAKE(s->stress.q12[a], node); TAKE(s->stress.q22[a], node);
+        material.metric[a] = 2000;
+        material.curvature[a] = (drape_real)0.5;
     }
-    s->band_count = band_count_of(s->n);
-    TAKE(s->band_scratch, array_bytes(9 * s->m * s->band_count));
-    TAKE(s->area1, column); TAKE(s->w1, column); TAKE(s->w11, column);
-    TAKE(s->area2, rowb); TAKE(s->w2, rowb); TAKE(s->w22, rowb);
-#undef TAKE
-    s->band_energy = (double*)(void*)cursor;
-    cursor += memory_align(sizeof(double) * (size_t)s->band_count);
-    s->band_degenerate = (int32_t*)(void*)cursor;
+    return material;
 }
 
-static void edge_weights(int32_t count, drape_real h, int32_t zeroed, drape_real* area, drape_real* w, drape_real* w2nd)
+drape_surface_def drape_default_surface_def(void)
 {
-    for (int32_t k = 0; k < count; ++k) {
-        const int border = k == 0 || k == count - 1;
-        area[k] = border ? h / 2 : h;
-        w[k] = (zeroed && k == count - 1) ? 0 : 1;
-        w2nd[k] = (zeroed && border) ? 0 : 1;
-    }
+    drape_surface_def def;
+    memset(&def, 0, sizeof def);
+    def.resolution[0] = 20;
+    def.resolution[1] = 20;
+    def.size[0] = 1;
+    def.size[1] = 1;
+    def.axis1[0] = 1;
+    def.axis2[1] = 1;
+    def.material = drape_default_material();
+    def.boundary = DRAPE_BOUNDARY_INWARD;
+    def.integrator = DRAPE_INTEGRATOR_EULER;
+    def.substeps = 1;
+    def.max_substeps = 64;
+    def.sleep_speed = (drape_real)0.02;
+    def.solver_tolerance = (drape_real)1e-4;
+    def.solver_iterations = 50;
+    def.internal_value = DEF_COOKIE;
+    return def;
 }
 
-void drape_surface_update_effects(surface* s)
+int32_t drape_surface_is_valid(const drape_world* world, drape_surface_id surface_id)
 {
-    const drape_material* mat = &s->material;
-    uint32_t e = 0;
+    if (!drape_world_is_live(world) || surface_id.index1 == 0 || surface_id.index1 > world->def.surface_capacity ||
+        surface_id.world_tag != world->tag)
+        return 0;
+    const surface_slot* slot = &world->slots[surface_id.index1 - 1];
+    return slot->surface != NULL && slot->generation == surface_id.generation;
+}
+
+static int unit_and_orthogonal(const drape_real* a, const drape_real* b)
+{
+    const double aa = (double)(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    const double bb = (double)(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    const double ab = (double)(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
+    return aa > 0.999 && aa < 1.001 && bb > 0.999 && bb < 1.001 && ab > -1e-3 && ab < 1e-3;
+}
+
+static drape_message surface_def_problem(const drape_surface_def* def)
+{
+    if (def->resolution[0] < 3 || def->resolution[1] < 3) return DRAPE_MESSAGE_SURFACE_RESOLUTION_SMALL;
+    if (def->resolution[0] > 65536 || def->resolution[1] > 65536) return DRAPE_MESSAGE_SURFACE_RESOLUTION_LARGE;
+    if (!real_all_finite(def->size, 2) || def->size[0] <= 0 || def->size[1] <= 0) return DRAPE_MESSAGE_SURFACE_SIZE;
+    if (!real_all_finite(def->origin, 3) || !real_all_finite(def->axis1, 3) || !real_all_finite(def->axis2, 3))
+        return DRAPE_MESSAGE_SURFACE_PLACEMENT_NOT_FINITE;
+    if (!unit_and_orthogonal(def->axis1, def->axis2)) return DRAPE_MESSAGE_SURFACE_AXES;
+    const drape_material* mat = &def->material;
+    if (!real_is_finite(mat->density) || mat->density <= 0) return DRAPE_MESSAGE_MATERIAL_DENSITY;
+    if (!real_is_finite(mat->damping) || mat->damping < 0) return DRAPE_MESSAGE_MATERIAL_DAMPING;
+    if (!real_all_finite(mat->metric, 3) || !real_all_finite(mat->curvature, 3) || !real_all_finite(mat->coupling, 3))
+        return DRAPE_MESSAGE_MATERIAL_NOT_FINITE;
     for (int a = 0; a < 3; ++a)
-        if (mat->curvature[a] != 0 || mat->coupling[a] != 0) e |= EFFECT_CURVATURE;
-    if (mat->damping > 0) e |= EFFECT_DAMPING;
-    if (s->pin_count > 0) e |= EFFECT_PINS;
-    if (s->force_count > 0) e |= EFFECT_FORCES;
-    if (s->effect) e |= EFFECT_CUSTOM;
-    s->effects_own = e;
+        if (mat->metric[a] < 0 || mat->curvature[a] < 0) return DRAPE_MESSAGE_MATERIAL_NEGATIVE;
+    if (def->boundary != DRAPE_BOUNDARY_INWARD && def->boundary != DRAPE_BOUNDARY_ZEROED)
+        return DRAPE_MESSAGE_SURFACE_BOUNDARY;
+    if (def->integrator != DRAPE_INTEGRATOR_EULER && def->integrator != DRAPE_INTEGRATOR_VERLET &&
+        def->integrator != DRAPE_INTEGRATOR_SEMI_IMPLICIT)
+        return DRAPE_MESSAGE_SURFACE_INTEGRATOR;
+    if (!real_is_finite(def->solver_tolerance) || !(def->solver_tolerance > 0) || !(def->solver_tolerance < 1))
+        return DRAPE_MESSAGE_SOLVER_TOLERANCE;
+    if (def->solver_iterations < 1 || def->solver_iterations > 100000) return DRAPE_MESSAGE_SOLVER_ITERATIONS;
+    if ((def->substeps < 1 && def->substeps != DRAPE_SUBSTEPS_AUTO) || def->substeps > 100000)
+        return DRAPE_MESSAGE_SUBSTEPS;
+    if (def->max_substeps < 1 || def->max_substeps > 100000) return DRAPE_MESSAGE_MAX_SUBSTEPS;
+    if (!real_is_finite(def->max_speed) || def->max_speed < 0) return DRAPE_MESSAGE_MAX_SPEED;
+    if (!real_is_finite(def->sleep_speed) || def->sleep_speed < 0) return DRAPE_MESSAGE_SLEEP_SPEED;
+    const double h1 = (double)def->size[0] / (def->resolution[0] - 1), h2 = (double)def->size[1] / (def->resolution[1] - 1);
+    if (!(h1 > 1e-6 && h2 > 1e-6 && h1 < 1e6 && h2 < 1e6)) return DRAPE_MESSAGE_GRID_SPACING;
+    return DRAPE_MESSAGE_NONE;
 }
 
-void drape_surface_init(surface* s, const drape_surface_def* def)
+drape_result drape_surface_create(drape_world* world, const drape_surface_def* def, drape_surface_id* out_surface)
 {
-    const int32_t m = s->m, n = s->n;
-    s->boundary = def->boundary;
-    s->integrator = def->integrator;
-    s->substeps = def->substeps;
-    s->max_substeps = def->max_substeps;
-    s->max_speed = def->max_speed;
-    s->sleep_speed = def->sleep_speed;
-    s->solver_tolerance = def->solver_tolerance;
-    s->solver_iterations = def->solver_iterations;
-    s->effect = def->effect;
-    s->effect_user = def->effect_user;
-    s->last_substeps = def->substeps > 0 ? def->substeps : 1;
-    s->material = def->material;
-    s->user_data = def->user_data;
-    s->h1 = def->size[0] / (drape_real)(m - 1);
-    s->h2 = def->size[1] / (drape_real)(n - 1);
-    s->inv_h1 = 1 / s->h1;
-    s->inv_h2 = 1 / s->h2;
-    for (int a = 0; a < 3; ++a) {
-        const drape_real twice = a == 1 ? 2 : 1; /* W counts the 12 entry twice */
-        s->coefficients.phi[a] = twice * def->material.metric[a];
-        s->coefficients.psi[a] = twice * def->material.curvature[a];
-        s->coefficients.theta[a] = twice * def->material.coupling[a];
-    }
-    edge_weights(m, s->h1, def->boundary == DRAPE_BOUNDARY_ZEROED, s->area1, s->w1, s->w11);
-    edge_weights(n, s->h2, def->boundary == DRAPE_BOUNDARY_ZEROED, s->area2, s->w2, s->w22);
-    const drape_real inv_density = 1 / def->material.density;
-    for (int32_t l = 0; l < n; ++l) {
-        for (int32_t k = 0; k < m; ++k) {
-            const int32_t i = k + m * l;
-            const drape_real u = s->h1 * (drape_real)k, v = s->h2 * (drape_real)l;
-            s->rx[i] = def->origin[0] + u * def->axis1[0] + v * def->axis2[0];
-            s->ry[i] = def->origin[1] + u * def->axis1[1] + v * def->axis2[1];
-            s->rz[i] = def->origin[2] + u * def->axis1[2] + v * def->axis2[2];
-            s->inv_mass[i] = inv_density / (s->area1[k] * s->area2[l]);
-        }
-    }
-    const size_t node = sizeof(drape_real) * (size_t)s->count;
-    memcpy(s->x, s->rx, node);
-    memcpy(s->y, s->ry, node);
-    memcpy(s->z, s->rz, node);
-    memset(s->wx, 0, node);
-    memset(s->wy, 0, node);
-    memset(s->wz, 0, node);
-    memset(s->vx, 0, node);
-    memset(s->vy, 0, node);
-    memset(s->vz, 0, node);
-    memset(s->fx, 0, node);
-    memset(s->fy, 0, node);
-    memset(s->fz, 0, node);
-    memset(s->nx, 0, node);
-    memset(s->ny, 0, node);
-    memset(s->nz, 0, node);
-    drape_model_rest_geometry(s);
-    drape_surface_update_effects(s);
+    static const char caller[] = "drape_surface_create";
+    if (out_surface) memset(out_surface, 0, sizeof *out_surface);
+    if (!drape_world_is_live(world)) return DRAPE_ERROR_INVALID_ARGUMENT;
+    if (!def || !out_surface) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
+    if (def->internal_value != DEF_COOKIE)
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_DEF, caller, DRAPE_MESSAGE_DEF_NOT_DEFAULTED);
+    const drape_message problem = surface_def_problem(def);
+    if (problem != DRAPE_MESSAGE_NONE) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, problem);
+    const int32_t m = def->resolution[0], n = def->resolution[1];
+    const uint64_t count = (uint64_t)m * (uint64_t)n;
+    const int32_t slot_index = drape_world_next_slot(world);
+    if (slot_index < 0)
+        return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_SURFACE_CAPACITY_USED);
+    if (count > world->def.node_capacity - world->node_count)
+        return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_NODE_CAPACITY_USED);
+    /* May compact the pool: surface pointers taken before this call are stale after it. */
+    unsigned char* block = drape_memory_pool_alloc(&world->pool, drape_surface_bytes(m, n), (uint32_t)slot_index);
+    if (!block) return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_MEMORY_FULL);
+    surface* s = (surface*)(void*)block;
+    memset(s, 0, sizeof *s);
+    s->m = m;
+    s->n = n;
+    s->count = (int32_t)count;
+    drape_surface_layout(s);
+    drape_surface_init(s, def);
+    drape_world_take_slot(world, slot_index, s, out_surface);
+    return DRAPE_OK;
+}
+
+drape_result drape_surface_destroy(drape_world* world, drape_surface_id surface_id)
+{
+    surface* s = drape_world_resolve(world, surface_id, "drape_surface_destroy");
+    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_constraints_release(&world->constraints, &s->pins);
+    drape_constraints_release(&world->constraints, &s->forces);
+    drape_world_release_slot(world, surface_id);
+    drape_memory_pool_free(&world->pool, (unsigned char*)s);
+    return DRAPE_OK;
 }
 
 /* ---- the public calls that read and write a surface ---- */
@@ -164,9 +143,9 @@ void drape_surface_init(surface* s, const drape_surface_def* def)
 static drape_result check_capacity(const drape_world* world, const surface* s, const void* xyz, size_t capacity,
                                    const char* caller)
 {
-    if (!xyz) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "the array is NULL");
+    if (!xyz) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     if (capacity < 3 * (size_t)s->count)
-        return drape_world_fail(world, DRAPE_ERROR_BUFFER_TOO_SMALL, caller, "the array holds fewer than 3 node_count reals");
+        return drape_world_fail(world, DRAPE_ERROR_BUFFER_TOO_SMALL, caller, DRAPE_MESSAGE_ARRAY_TOO_SHORT);
     return DRAPE_OK;
 }
 
@@ -246,7 +225,7 @@ static drape_result write_vectors(drape_world* world, drape_surface_id id, const
     drape_result result = check_capacity(world, s, xyz, count, caller);
     if (result != DRAPE_OK) return result;
     if (!real_all_finite(xyz, 3 * (size_t)s->count))
-        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "the array holds a NaN or an infinity");
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_ARRAY_NOT_FINITE);
     drape_real *x = positions ? s->x : s->vx, *y = positions ? s->y : s->vy, *z = positions ? s->z : s->vz;
     for (int32_t i = 0; i < s->count; ++i) {
         x[i] = xyz[3 * i];
@@ -275,7 +254,7 @@ drape_result drape_surface_get_energy(drape_world* world, drape_surface_id surfa
     static const char caller[] = "drape_surface_get_energy";
     surface* s = drape_world_resolve(world, surface_id, caller);
     if (!s) return DRAPE_ERROR_INVALID_HANDLE;
-    if (!energy) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "energy is NULL");
+    if (!energy) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     int32_t degenerate = 0;
     const uint32_t flags = drape_model_flags_for(s->effects_own) | MODEL_ENERGY;
     energy->internal = drape_model_stress_rows(s, 0, s->n, flags, &degenerate, s->band_scratch);
@@ -297,7 +276,7 @@ drape_result drape_surface_get_info(const drape_world* world, drape_surface_id s
     static const char caller[] = "drape_surface_get_info";
     const surface* s = drape_world_resolve(world, surface_id, caller);
     if (!s) return DRAPE_ERROR_INVALID_HANDLE;
-    if (!info) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "info is NULL");
+    if (!info) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     memset(info, 0, sizeof *info);
     info->resolution[0] = s->m;
     info->resolution[1] = s->n;
@@ -305,8 +284,8 @@ drape_result drape_surface_get_info(const drape_world* world, drape_surface_id s
     info->boundary = s->boundary;
     info->integrator = s->integrator;
     info->substeps = s->substeps;
-    info->pin_count = s->pin_count;
-    info->force_count = s->force_count;
+    info->pin_count = s->pins.count;
+    info->force_count = s->forces.count;
     info->degenerate_nodes = s->degenerate_nodes;
     info->last_substeps = s->last_substeps;
     info->solver_iterations = s->solver_last_iterations;
@@ -326,7 +305,7 @@ drape_result drape_surface_stable_time_step(drape_world* world, drape_surface_id
     static const char caller[] = "drape_surface_stable_time_step";
     surface* s = drape_world_resolve(world, surface_id, caller);
     if (!s) return DRAPE_ERROR_INVALID_HANDLE;
-    if (!time_step) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "time_step is NULL");
+    if (!time_step) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     const double dt = drape_stable_time_step(world, s);
     *time_step = dt > (double)REAL_MAX ? REAL_MAX : (drape_real)dt;
     return DRAPE_OK;
@@ -347,19 +326,19 @@ drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface
     surface* s = drape_world_resolve(world, surface_id, caller);
     if (!s) return DRAPE_ERROR_INVALID_HANDLE;
     if (!rotation || !translation || !real_all_finite(rotation, 9) || !real_all_finite(translation, 3))
-        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "rotation and translation must be finite");
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_TELEPORT_NOT_FINITE);
     /* R must be a rotation: R R^T = I and det R = +1, to 1e-4. */
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) {
             const double rr = (double)(rotation[3 * i] * rotation[3 * j] + rotation[3 * i + 1] * rotation[3 * j + 1] +
                                        rotation[3 * i + 2] * rotation[3 * j + 2]);
             if (fabs(rr - (i == j ? 1.0 : 0.0)) > 1e-4)
-                return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "rotation is not orthonormal");
+                return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_TELEPORT_NOT_ORTHONORMAL);
         }
     const double det = (double)(rotation[0] * (rotation[4] * rotation[8] - rotation[5] * rotation[7]) -
                                 rotation[1] * (rotation[3] * rotation[8] - rotation[5] * rotation[6]) +
                                 rotation[2] * (rotation[3] * rotation[7] - rotation[4] * rotation[6]));
-    if (det < 0) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "rotation is a reflection");
+    if (det < 0) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_TELEPORT_REFLECTION);
     const drape_real none[3] = {0, 0, 0};
     /* Refuse a move that would overflow anything, before changing anything. */
     drape_real probe = 0;
@@ -369,14 +348,14 @@ drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface
         rotate(rotation, &d, &e, &f, translation);
         probe += (a - a) + (b - b) + (c - c) + (d - d) + (e - e) + (f - f);
     }
-    for (uint32_t r = s->pin_head; r != 0; r = world->constraints[r - 1].next) {
-        const constraint_record* pin = &world->constraints[r - 1];
+    for (const constraint_record* pin = drape_constraints_first(&world->constraints, &s->pins); pin;
+         pin = drape_constraints_next(&world->constraints, pin)) {
         drape_real a = pin->value[0], b = pin->value[1], c = pin->value[2];
         rotate(rotation, &a, &b, &c, translation);
         probe += (a - a) + (b - b) + (c - c);
     }
     if (probe != 0)
-        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, "the moved surface would not be finite");
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_TELEPORT_OVERFLOW);
     for (int32_t i = 0; i < s->count; ++i) {
         rotate(rotation, &s->x[i], &s->y[i], &s->z[i], translation);
         rotate(rotation, &s->wx[i], &s->wy[i], &s->wz[i], none);
@@ -386,8 +365,8 @@ drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface
     }
     if (!keep_velocity) s->verlet_started = 0;
     drape_surface_wake_up(s);
-    for (uint32_t r = s->pin_head; r != 0; r = world->constraints[r - 1].next) {
-        constraint_record* c = &world->constraints[r - 1];
+    for (constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
+         c = drape_constraints_next(&world->constraints, c)) {
         if (c->has_target) rotate(rotation, &c->value[0], &c->value[1], &c->value[2], translation);
     }
     return DRAPE_OK;
@@ -400,3 +379,61 @@ drape_result drape_surface_wake(drape_world* world, drape_surface_id surface_id)
     drape_surface_wake_up(s);
     return DRAPE_OK;
 }
+
+/* ---- pins and point forces ---- */
+
+static drape_result add_record(drape_world* world, surface* s, const int32_t node[2], int64_t from, int64_t until,
+                               int32_t has_target, const drape_real value[3], int pin, const char* caller)
+{
+    if (node[0] < 0 || node[0] >= s->m || node[1] < 0 || node[1] >= s->n)
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NODE_OUTSIDE_GRID);
+    if (from < 0 || (until != DRAPE_FOREVER && until < from))
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_CONSTRAINT_INTERVAL);
+    if (has_target != 0 && has_target != 1)
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_PIN_HAS_TARGET);
+    if ((pin == 0 || has_target) && !real_all_finite(value, 3))
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_CONSTRAINT_NOT_FINITE);
+    constraint_record* c = drape_constraints_append(&world->constraints, pin ? &s->pins : &s->forces);
+    if (!c) return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_CONSTRAINT_CAPACITY_USED);
+    c->node = node[0] + s->m * node[1];
+    c->has_target = has_target;
+    c->from = from;
+    c->until = until;
+    for (int a = 0; a < 3; ++a) c->value[a] = (pin == 0 || has_target) ? value[a] : 0;
+    drape_surface_update_effects(s);
+    drape_surface_wake_up(s);
+    return DRAPE_OK;
+}
+
+drape_result drape_surface_add_pin(drape_world* world, drape_surface_id surface_id, const drape_pin_def* pin)
+{
+    static const char caller[] = "drape_surface_add_pin";
+    surface* s = drape_world_resolve(world, surface_id, caller);
+    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    if (!pin) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
+    if (pin->internal_value != DEF_COOKIE)
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_DEF, caller, DRAPE_MESSAGE_DEF_NOT_DEFAULTED);
+    return add_record(world, s, pin->node, pin->from, pin->until, pin->has_target, pin->target, 1, caller);
+}
+
+drape_result drape_surface_add_force(drape_world* world, drape_surface_id surface_id, const drape_force_def* force)
+{
+    static const char caller[] = "drape_surface_add_force";
+    surface* s = drape_world_resolve(world, surface_id, caller);
+    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    if (!force) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
+    if (force->internal_value != DEF_COOKIE)
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_DEF, caller, DRAPE_MESSAGE_DEF_NOT_DEFAULTED);
+    return add_record(world, s, force->node, force->from, force->until, 0, force->force, 0, caller);
+}
+
+drape_result drape_surface_clear_constraints(drape_world* world, drape_surface_id surface_id)
+{
+    surface* s = drape_world_resolve(world, surface_id, "drape_surface_clear_constraints");
+    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_constraints_release(&world->constraints, &s->pins);
+    drape_constraints_release(&world->constraints, &s->forces);
+    drape_surface_update_effects(s);
+    return DRAPE_OK;
+}
+

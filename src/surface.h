@@ -1,8 +1,34 @@
 /* A surface: one rectangular grid of nodes, its rest geometry, its state and its effects.
- * Every per-node quantity is a separate array (structure of arrays), node i = k + m l. */
+ * Every per-node quantity is a separate array (structure of arrays), node i = k + m l.
+ *
+ * Where a surface lives. Its header and arrays are one block of the world's pool
+ * (src/memory.h). drape_surface_create may compact the pool, which moves every other surface:
+ * a surface pointer (and any array pointer into it) is valid only until the next
+ * drape_surface_create of its world. Keep handles, resolve them again (drape_world_resolve).
+ *
+ * What each array holds, and when. The state (x y z, v, w), the rest geometry (r, g0, b0) and
+ * inv_mass always mean what their names say. The others are shared by phases that never overlap:
+ * - fx fy fz: during a substep, the force on each node (model, then effects, then a custom
+ *   effect); between steps, undefined. drape_stable_time_step uses fx as scratch for its bound
+ *   of the stiffness rate, and the semi-implicit freeze accumulates the stiffness diagonal in
+ *   fx fy fz before the force pass overwrites them; drape_surface_get_internal_forces leaves
+ *   the internal force there.
+ * - nx ny nz: the normals of the last stress pass (0 where degenerate); the fluid reads them in
+ *   the same substep; drape_surface_get_normals refreshes them.
+ * - stress: between the stress pass and the gather pass of one force evaluation, dE/d(a1) ...
+ *   dE/d(D22 r). The semi-implicit scheme reuses them between its gather pass and the next stress
+ *   pass for its frozen coefficients: p1, p2 = a1, a2; q11 = n; q12 = its tangent terms;
+ *   q22 = the inverse diagonal of its preconditioner (src/semi_implicit.c).
+ * - backup: the state at the start of the current step (the guard's copy), valid from the
+ *   step's first substep until it is accepted or restored.
+ * - solver: the semi-implicit scheme's CG vectors, within one substep only.
+ * - band_scratch: per band, 9 m reals. During the gather pass, its three vector rows; after
+ *   drape_guard_sum_band, the band's guard sums (past the first row); the getters that run a
+ *   stress pass between steps (normals, energy) use it as the stress pass's scratch. */
 #ifndef DRAPE_SURFACE_H
 #define DRAPE_SURFACE_H
 
+#include "constraints.h"
 #include "real.h"
 
 /// Effects a surface runs; a step composes only those present.
@@ -49,9 +75,7 @@ typedef struct surface {
     int32_t solver_iterations;          ///< semi-implicit: CG iterations at most per substep
     int32_t solver_last_iterations;     ///< of the last substep
     drape_real solver_last_residual;    ///< of the last substep
-    int32_t pin_count, force_count;
-    uint32_t pin_head, force_head; ///< first constraint record + 1, 0 for none
-    uint32_t pin_tail, force_tail; ///< last constraint record + 1
+    constraint_list pins, forces; ///< records in the world's constraint store (src/constraints.h)
     void* user_data;
 
     /* per node */

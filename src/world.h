@@ -3,18 +3,11 @@
 #ifndef DRAPE_WORLD_H
 #define DRAPE_WORLD_H
 
+#include "check.h"
+#include "constraints.h"
+#include "log.h"
 #include "memory.h"
 #include "surface.h"
-
-/// One pin or point-force record; records of a surface form a singly linked list.
-typedef struct constraint_record {
-    int32_t node;         ///< k + m l
-    int32_t has_target;
-    int64_t from, until;  ///< until < 0: forever
-    drape_real value[3];  ///< target position of a pin, or the force
-    uint32_t next;        ///< next record + 1 in its list (or in the free list), 0 ends it
-    uint32_t pad;
-} constraint_record;
 
 typedef struct surface_slot {
     surface* surface;     ///< NULL when free
@@ -31,29 +24,35 @@ struct drape_world {
     drape_real gravity[3];
     drape_real fluid_viscosity;
     drape_real fluid_velocity[3];
-    uint32_t surface_count, node_count, constraint_count;
+    uint32_t surface_count, node_count;
     uint32_t free_slot;       ///< first free slot + 1
-    uint32_t free_constraint; ///< first free record + 1
     uint32_t model_flags;     ///< kernel flags every force pass adds (MODEL_WIDE)
     surface_slot* slots;
-    constraint_record* constraints;
+    constraint_store constraints; ///< every surface's pins and forces (src/constraints.h owns them)
     memory_pool pool;
     size_t bytes;
 };
-
-/// Marks defs made by the drape_default_* functions (their internal_value).
-#define DEF_COOKIE 0x64656631u
 
 /// Effects that the environment adds to every surface.
 uint32_t drape_world_environment_effects(const drape_world* world);
 
 /// The live surface behind a handle, or NULL (and logs) for a null, stale or foreign one.
+/// Pointer stability: the pool compacts when a new surface does not fit in a gap, which moves
+/// surfaces (src/memory.h). A surface pointer is valid only until the next drape_surface_create
+/// of its world; resolve the handle again after one, never keep the pointer.
 surface* drape_world_resolve(const drape_world* world, drape_surface_id id, const char* caller);
 
-/// Logs message (prefixed with the caller's name) as an error and returns result.
-drape_result drape_world_fail(const drape_world* world, drape_result result, const char* caller, const char* message);
+/// Logs the message (prefixed with the caller's name) as an error and returns result.
+drape_result drape_world_fail(const drape_world* world, drape_result result, const char* caller, drape_message message);
 
 /// 1 if world is a live world made by drape_world_create.
 int drape_world_is_live(const drape_world* world);
+
+/// The slot the next surface will take (its index), or -1 when the surface capacity is used up.
+int32_t drape_world_next_slot(const drape_world* world);
+/// Takes the slot of drape_world_next_slot for surface s and fills the handle.
+void drape_world_take_slot(drape_world* world, int32_t slot_index, surface* s, drape_surface_id* out_surface);
+/// Frees the slot of a destroyed surface: its generation moves on, so old handles stay dead.
+void drape_world_release_slot(drape_world* world, drape_surface_id id);
 
 #endif

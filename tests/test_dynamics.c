@@ -184,10 +184,11 @@ static void repeat_runs_are_bit_identical(void** state)
     assert_true(run_digest(DRAPE_INTEGRATOR_VERLET, v) != run_digest(DRAPE_INTEGRATOR_EULER, v));
 }
 
-static void remember_message(int32_t severity, const char* message, void* user)
+static void remember_message(int32_t severity, int32_t message, const char* text, void* user)
 {
     (void)severity;
-    snprintf((char*)user, 256, "%s", message);
+    (void)text;
+    *(int32_t*)user = message;
 }
 
 static void vector_copies_give_bit_identical_results(void** state)
@@ -209,14 +210,14 @@ static void vector_copies_give_bit_identical_results(void** state)
     }
     wdef.vector_instructions = 2;
     assert_int_equal(drape_world_memory_size(&wdef), 0);
-    static char logged[256];
+    int32_t logged = DRAPE_MESSAGE_NONE;
     wdef.log = remember_message;
-    wdef.log_user = logged;
+    wdef.log_user = &logged;
     static union { long double align; unsigned char bytes[64]; } block; /* the def is refused before the size matters */
     drape_world* world = NULL;
     assert_int_equal(drape_world_create(&wdef, block.bytes, sizeof block.bytes, &world), DRAPE_ERROR_INVALID_ARGUMENT);
     assert_null(world);
-    assert_non_null(strstr(logged, "vector_instructions"));
+    assert_int_equal(logged, DRAPE_MESSAGE_WORLD_VECTOR_INSTRUCTIONS);
 }
 
 int main(void)

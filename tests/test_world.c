@@ -138,21 +138,28 @@ static void handles_are_checked(void** state)
     test_world_free(&one);
 }
 
-static int logged;
-static void count_log(int32_t severity, const char* message, void* user)
+/* The message ids the log callback received, in order. */
+typedef struct log_record {
+    int count;
+    int32_t ids[32];
+} log_record;
+
+static void record_log(int32_t severity, int32_t message, const char* text, void* user)
 {
-    (void)severity;
-    (void)message;
-    *(int*)user += 1;
+    log_record* record = (log_record*)user;
+    assert_int_equal(severity, DRAPE_LOG_ERROR);
+    assert_non_null(strstr(text, drape_message_string(message))); /* "caller: text of the id" */
+    if (record->count < 32) record->ids[record->count] = message;
+    record->count += 1;
 }
 
 static void bad_input_is_refused_and_state_kept(void** state)
 {
     (void)state;
-    logged = 0;
+    log_record logged = {0, {0}};
     drape_world_def def = drape_default_world_def();
     def.constraint_capacity = 2;
-    def.log = count_log;
+    def.log = record_log;
     def.log_user = &logged;
     test_world tw;
     assert_int_equal(test_world_make(&tw, &def), 0);
@@ -196,7 +203,13 @@ static void bad_input_is_refused_and_state_kept(void** state)
     assert_int_equal(drape_world_step(tw.world, -1), DRAPE_ERROR_INVALID_ARGUMENT);
     drape_surface_get_info(tw.world, id, &info);
     assert_int_equal(info.iteration, 0);
-    assert_true(logged >= 8);
+    const int32_t expected[] = {DRAPE_MESSAGE_MATERIAL_DENSITY,      DRAPE_MESSAGE_SURFACE_AXES,
+                                DRAPE_MESSAGE_NODE_OUTSIDE_GRID,     DRAPE_MESSAGE_CONSTRAINT_NOT_FINITE,
+                                DRAPE_MESSAGE_CONSTRAINT_NOT_FINITE, DRAPE_MESSAGE_CONSTRAINT_CAPACITY_USED,
+                                DRAPE_MESSAGE_ARRAY_NOT_FINITE,      DRAPE_MESSAGE_TIME_STEP,
+                                DRAPE_MESSAGE_TIME_STEP};
+    assert_int_equal(logged.count, (int)(sizeof expected / sizeof expected[0]));
+    for (int i = 0; i < logged.count; ++i) assert_int_equal(logged.ids[i], expected[i]);
     assert_int_equal(drape_surface_clear_constraints(tw.world, id), DRAPE_OK);
     assert_int_equal(drape_surface_add_force(tw.world, id, &force), DRAPE_OK);
     test_world_free(&tw);

@@ -13,7 +13,7 @@ extern "C" {
 
 /// Library version as numbers; DRAPE_VERSION packs them as (major << 16) | (minor << 8) | patch.
 #define DRAPE_VERSION_MAJOR 0
-#define DRAPE_VERSION_MINOR 2
+#define DRAPE_VERSION_MINOR 3
 #define DRAPE_VERSION_PATCH 0
 #define DRAPE_VERSION ((DRAPE_VERSION_MAJOR << 16) | (DRAPE_VERSION_MINOR << 8) | DRAPE_VERSION_PATCH)
 
@@ -40,6 +40,7 @@ typedef double drape_real;
 #define drape_real_size drape_real_size_f64
 #define drape_cpu_has_avx2 drape_cpu_has_avx2_f64
 #define drape_result_string drape_result_string_f64
+#define drape_message_string drape_message_string_f64
 #define drape_default_world_def drape_default_world_def_f64
 #define drape_default_surface_def drape_default_surface_def_f64
 #define drape_default_material drape_default_material_f64
@@ -104,8 +105,74 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
 #define DRAPE_LOG_WARNING 1
 #define DRAPE_LOG_INFO 2
 
-/// Optional log callback: severity, a one-line message without newline, and the def's user pointer.
-typedef void drape_log_fn(int32_t severity, const char* message, void* user);
+/// Every message the core logs, as X(id, number, text). The numbers are stable: new messages are
+/// appended with new numbers, and none is renumbered or reused, so a program (or a test) can match
+/// the id and leave the wording free to improve. (Added in 0.3.)
+#define DRAPE_MESSAGES(X) \
+    X(DRAPE_MESSAGE_NONE, 0, "no message") \
+    X(DRAPE_MESSAGE_NULL_ARGUMENT, 1, "a required pointer argument is NULL") \
+    X(DRAPE_MESSAGE_DEF_NOT_DEFAULTED, 2, "the def was not made by its drape_default_* function") \
+    X(DRAPE_MESSAGE_MEMORY_MISALIGNED, 3, "memory is not aligned to DRAPE_MEMORY_ALIGNMENT") \
+    X(DRAPE_MESSAGE_MEMORY_TOO_SMALL, 4, "the memory block is smaller than drape_world_memory_size()") \
+    X(DRAPE_MESSAGE_WORLD_SURFACE_CAPACITY, 5, "surface_capacity must be between 1 and 65534") \
+    X(DRAPE_MESSAGE_WORLD_NODE_CAPACITY, 6, "node_capacity must be between 9 and 2^24") \
+    X(DRAPE_MESSAGE_WORLD_CONSTRAINT_CAPACITY, 7, "constraint_capacity must be at most 2^24") \
+    X(DRAPE_MESSAGE_WORLD_TASK_CALLBACKS, 8, "enqueue_task and finish_task must be set together") \
+    X(DRAPE_MESSAGE_WORLD_WORKER_COUNT, 9, "worker_count must be at least 1") \
+    X(DRAPE_MESSAGE_WORLD_VECTOR_INSTRUCTIONS, 10, "vector_instructions must be DRAPE_VECTORS_AUTO or DRAPE_VECTORS_BASELINE") \
+    X(DRAPE_MESSAGE_GRAVITY_NOT_FINITE, 11, "gravity must be finite") \
+    X(DRAPE_MESSAGE_FLUID_VELOCITY_NOT_FINITE, 12, "fluid_velocity must be finite") \
+    X(DRAPE_MESSAGE_FLUID_VISCOSITY, 13, "fluid_viscosity must be finite and >= 0") \
+    X(DRAPE_MESSAGE_SURFACE_RESOLUTION_SMALL, 14, "resolution must be at least 3 x 3") \
+    X(DRAPE_MESSAGE_SURFACE_RESOLUTION_LARGE, 15, "resolution must be at most 65536 a side") \
+    X(DRAPE_MESSAGE_SURFACE_SIZE, 16, "size must be finite and > 0") \
+    X(DRAPE_MESSAGE_SURFACE_PLACEMENT_NOT_FINITE, 17, "origin and axes must be finite") \
+    X(DRAPE_MESSAGE_SURFACE_AXES, 18, "axis1 and axis2 must be orthonormal") \
+    X(DRAPE_MESSAGE_MATERIAL_DENSITY, 19, "material density must be finite and > 0") \
+    X(DRAPE_MESSAGE_MATERIAL_DAMPING, 20, "material damping must be finite and >= 0") \
+    X(DRAPE_MESSAGE_MATERIAL_NOT_FINITE, 21, "material tensors must be finite") \
+    X(DRAPE_MESSAGE_MATERIAL_NEGATIVE, 22, "material metric and curvature must be >= 0") \
+    X(DRAPE_MESSAGE_SURFACE_BOUNDARY, 23, "boundary must be DRAPE_BOUNDARY_INWARD or DRAPE_BOUNDARY_ZEROED") \
+    X(DRAPE_MESSAGE_SURFACE_INTEGRATOR, 24, "integrator must be one of the DRAPE_INTEGRATOR_* values") \
+    X(DRAPE_MESSAGE_SOLVER_TOLERANCE, 25, "solver_tolerance must lie in (0, 1)") \
+    X(DRAPE_MESSAGE_SOLVER_ITERATIONS, 26, "solver_iterations must be between 1 and 100000") \
+    X(DRAPE_MESSAGE_SUBSTEPS, 27, "substeps must be between 1 and 100000, or DRAPE_SUBSTEPS_AUTO") \
+    X(DRAPE_MESSAGE_MAX_SUBSTEPS, 28, "max_substeps must be between 1 and 100000") \
+    X(DRAPE_MESSAGE_MAX_SPEED, 29, "max_speed must be finite and >= 0") \
+    X(DRAPE_MESSAGE_SLEEP_SPEED, 30, "sleep_speed must be finite and >= 0") \
+    X(DRAPE_MESSAGE_GRID_SPACING, 31, "grid spacing must lie in [1e-6, 1e6]") \
+    X(DRAPE_MESSAGE_SURFACE_CAPACITY_USED, 32, "the world's surface capacity is used up") \
+    X(DRAPE_MESSAGE_NODE_CAPACITY_USED, 33, "the world's node capacity is used up") \
+    X(DRAPE_MESSAGE_CONSTRAINT_CAPACITY_USED, 34, "the world's constraint capacity is used up") \
+    X(DRAPE_MESSAGE_MEMORY_FULL, 35, "the memory block is full") \
+    X(DRAPE_MESSAGE_HANDLE_NULL_OR_FOREIGN, 36, "the handle is null or from another world") \
+    X(DRAPE_MESSAGE_HANDLE_STALE, 37, "the handle names a destroyed surface") \
+    X(DRAPE_MESSAGE_ARRAY_TOO_SHORT, 38, "the array holds fewer than 3 node_count reals") \
+    X(DRAPE_MESSAGE_ARRAY_NOT_FINITE, 39, "the array holds a NaN or an infinity") \
+    X(DRAPE_MESSAGE_NODE_OUTSIDE_GRID, 40, "the node lies outside the grid") \
+    X(DRAPE_MESSAGE_CONSTRAINT_INTERVAL, 41, "the interval must have 0 <= from <= until, or until DRAPE_FOREVER") \
+    X(DRAPE_MESSAGE_PIN_HAS_TARGET, 42, "has_target must be 0 or 1") \
+    X(DRAPE_MESSAGE_CONSTRAINT_NOT_FINITE, 43, "the target or force holds a NaN or an infinity") \
+    X(DRAPE_MESSAGE_TELEPORT_NOT_FINITE, 44, "rotation and translation must be finite") \
+    X(DRAPE_MESSAGE_TELEPORT_NOT_ORTHONORMAL, 45, "rotation is not orthonormal") \
+    X(DRAPE_MESSAGE_TELEPORT_REFLECTION, 46, "rotation is a reflection") \
+    X(DRAPE_MESSAGE_TELEPORT_OVERFLOW, 47, "the moved surface would not be finite") \
+    X(DRAPE_MESSAGE_TIME_STEP, 48, "dt must be finite and > 0") \
+    X(DRAPE_MESSAGE_ENVIRONMENT, 49, "the viscosity must be finite and >= 0 and the velocity finite") \
+    X(DRAPE_MESSAGE_UNSTABLE, 50, "a surface stayed unstable at its max_substeps; its last good state is kept")
+
+/// The id of each message of DRAPE_MESSAGES.
+#define DRAPE_MESSAGE_ENUM_ENTRY(id, number, text) id = number,
+typedef enum drape_message { DRAPE_MESSAGES(DRAPE_MESSAGE_ENUM_ENTRY) DRAPE_MESSAGE_COUNT_ } drape_message;
+#undef DRAPE_MESSAGE_ENUM_ENTRY
+
+/// The text of a message id ("unknown message" for an id outside DRAPE_MESSAGES); never NULL.
+DRAPE_API const char* drape_message_string(int32_t message);
+
+/// Optional log callback: severity, the message's stable id (a drape_message), one line of text
+/// without newline (the calling function's name, then the message's text), and the def's user
+/// pointer. Match the id, not the text. (The id was added in 0.3.)
+typedef void drape_log_fn(int32_t severity, int32_t message, const char* text, void* user);
 
 /// Task callbacks (optional): enqueue runs task(begin, end, worker, task_context) over [0, count)
 /// in chunks of at least min_range, possibly on other threads, and returns a handle for finish.

@@ -20,10 +20,11 @@ extern "C" {
 #endif
 
 /// Layout version this header describes; version 1 holds every function of drape.h 0.1 (33),
-/// version 2 adds drape_cpu_has_avx2 (drape 0.2). Before 1.0 a minor version may also add fields
+/// version 2 adds drape_cpu_has_avx2 (drape 0.2), version 3 drape_message_string (drape 0.3, whose
+/// log callback also gained the message id). Before 1.0 a minor version may also add fields
 /// at the end of a def or info struct (0.2: drape_world_def.vector_instructions and
 /// drape_world_counters.avx2_kernels): check library_version against the header you built with.
-#define DRAPE_API_TABLE_VERSION 2u
+#define DRAPE_API_TABLE_VERSION 3u
 
 #ifdef DRAPE_DOUBLE
 #define drape_get_api_table drape_get_api_table_f64
@@ -119,6 +120,9 @@ typedef struct drape_api_table {
     /* version 2 */
     /// drape_cpu_has_avx2.
     int32_t (*cpu_has_avx2)(void);
+    /* version 3 */
+    /// drape_message_string.
+    const char* (*message_string)(int32_t message);
     /* Later versions append their functions here, never above. */
 } drape_api_table;
 

@@ -1,0 +1,80 @@
+/* Constraint records: free list, append, release, and the pin and force defs. */
+#include "constraints.h"
+
+#include "check.h"
+
+#include <string.h>
+
+void drape_constraints_init(constraint_store* store, constraint_record* records, uint32_t capacity)
+{
+    store->records = records;
+    store->capacity = capacity;
+    store->used = 0;
+    for (uint32_t i = 0; i < capacity; ++i) {
+        memset(&records[i], 0, sizeof(constraint_record));
+        records[i].next = i + 2 <= capacity ? i + 2 : 0;
+    }
+    store->free_head = capacity ? 1 : 0;
+}
+
+constraint_record* drape_constraints_append(constraint_store* store, constraint_list* list)
+{
+    if (store->free_head == 0) return NULL;
+    const uint32_t r = store->free_head;
+    DRAPE_ASSERT(r <= store->capacity && store->used < store->capacity);
+    constraint_record* c = &store->records[r - 1];
+    DRAPE_ASSERT(!c->live);
+    store->free_head = c->next;
+    memset(c, 0, sizeof *c);
+    c->live = 1;
+    /* Append, so records act in the order they were added. */
+    if (list->head == 0) {
+        DRAPE_ASSERT(list->tail == 0 && list->count == 0);
+        list->head = r;
+    } else {
+        DRAPE_ASSERT(list->tail >= 1 && list->tail <= store->capacity && store->records[list->tail - 1].next == 0);
+        store->records[list->tail - 1].next = r;
+    }
+    list->tail = r;
+    list->count += 1;
+    store->used += 1;
+    return c;
+}
+
+void drape_constraints_release(constraint_store* store, constraint_list* list)
+{
+    int32_t released = 0;
+    while (list->head != 0) {
+        DRAPE_ASSERT(list->head <= store->capacity && released < list->count);
+        constraint_record* c = &store->records[list->head - 1];
+        DRAPE_ASSERT(c->live);
+        const uint32_t next = c->next;
+        c->live = 0;
+        c->next = store->free_head;
+        store->free_head = list->head;
+        list->head = next;
+        released += 1;
+    }
+    DRAPE_ASSERT(released == list->count && store->used >= (uint32_t)released);
+    store->used -= (uint32_t)released;
+    list->tail = 0;
+    list->count = 0;
+}
+
+drape_pin_def drape_default_pin_def(void)
+{
+    drape_pin_def def;
+    memset(&def, 0, sizeof def);
+    def.until = DRAPE_FOREVER;
+    def.internal_value = DEF_COOKIE;
+    return def;
+}
+
+drape_force_def drape_default_force_def(void)
+{
+    drape_force_def def;
+    memset(&def, 0, sizeof def);
+    def.until = DRAPE_FOREVER;
+    def.internal_value = DEF_COOKIE;
+    return def;
+}

@@ -1,0 +1,42 @@
+/* Results and messages (include/drape/drape.h, DRAPE_MESSAGES). */
+#include "log.h"
+
+const char* drape_result_string(drape_result result)
+{
+    switch (result) {
+    case DRAPE_OK: return "ok";
+    case DRAPE_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case DRAPE_ERROR_INVALID_DEF: return "def not made by its drape_default_* function";
+    case DRAPE_ERROR_INVALID_HANDLE: return "invalid handle";
+    case DRAPE_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case DRAPE_ERROR_BUFFER_TOO_SMALL: return "buffer too small";
+    case DRAPE_ERROR_MISALIGNED: return "memory block misaligned";
+    case DRAPE_ERROR_UNSTABLE: return "unstable";
+    }
+    return "unknown result";
+}
+
+const char* drape_message_string(int32_t message)
+{
+    switch (message) {
+#define DRAPE_MESSAGE_CASE(id, number, text) case number: return text;
+        DRAPE_MESSAGES(DRAPE_MESSAGE_CASE)
+#undef DRAPE_MESSAGE_CASE
+    default: break;
+    }
+    return "unknown message";
+}
+
+void drape_log_error(drape_log_fn* log, void* user, const char* caller, drape_message message)
+{
+    if (!log) return;
+    char line[256];
+    size_t used = 0;
+    for (const char* part = caller; part && *part && used < sizeof line - 3; ++part) line[used++] = *part;
+    line[used++] = ':';
+    line[used++] = ' ';
+    for (const char* part = drape_message_string((int32_t)message); *part && used < sizeof line - 1; ++part)
+        line[used++] = *part;
+    line[used] = 0;
+    log(DRAPE_LOG_ERROR, (int32_t)message, line, user);
+}

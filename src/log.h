@@ -1,0 +1,11 @@
+/* Results and messages: the names of results, the texts of message ids, and the one function that
+ * hands an error to the caller's log callback. */
+#ifndef DRAPE_LOG_H
+#define DRAPE_LOG_H
+
+#include "drape/drape.h"
+
+/// Calls log (if set) with DRAPE_LOG_ERROR, the message id and "caller: text of the message".
+void drape_log_error(drape_log_fn* log, void* user, const char* caller, drape_message message);
+
+#endif
