@@ -114,15 +114,15 @@ drape_result drape_surface_create(drape_world* world, const drape_surface_def* d
     if (count > world->def.node_capacity - world->node_count)
         return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_NODE_CAPACITY_USED);
     /* May compact the pool: surface pointers taken before this call are stale after it. */
-    unsigned char* block = drape_memory_pool_alloc(&world->pool, drape_surface_bytes(m, n), (uint32_t)slot_index);
+    unsigned char* block = drape_memory_pool_alloc(&world->pool, drape_layout_bytes(m, n), (uint32_t)slot_index);
     if (!block) return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_MEMORY_FULL);
     surface* s = (surface*)(void*)block;
     memset(s, 0, sizeof *s);
     s->m = m;
     s->n = n;
     s->count = (int32_t)count;
-    drape_surface_layout(s);
-    drape_surface_init(s, def);
+    drape_layout_arrays(s);
+    drape_layout_init(s, def);
     drape_world_take_slot(world, slot_index, s, out_surface);
     return DRAPE_OK;
 }
@@ -233,7 +233,7 @@ static drape_result write_vectors(drape_world* world, drape_surface_id id, const
         z[i] = xyz[3 * i + 2];
     }
     s->verlet_started = 0; /* Verlet restarts from the new state */
-    drape_surface_wake_up(s);
+    surface_wake_up(s);
     return DRAPE_OK;
 }
 
@@ -364,7 +364,7 @@ drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface
         else s->vx[i] = s->vy[i] = s->vz[i] = 0;
     }
     if (!keep_velocity) s->verlet_started = 0;
-    drape_surface_wake_up(s);
+    surface_wake_up(s);
     for (constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
          c = drape_constraints_next(&world->constraints, c)) {
         if (c->has_target) rotate(rotation, &c->value[0], &c->value[1], &c->value[2], translation);
@@ -376,7 +376,7 @@ drape_result drape_surface_wake(drape_world* world, drape_surface_id surface_id)
 {
     surface* s = drape_world_resolve(world, surface_id, "drape_surface_wake");
     if (!s) return DRAPE_ERROR_INVALID_HANDLE;
-    drape_surface_wake_up(s);
+    surface_wake_up(s);
     return DRAPE_OK;
 }
 
@@ -400,8 +400,8 @@ static drape_result add_record(drape_world* world, surface* s, const int32_t nod
     c->from = from;
     c->until = until;
     for (int a = 0; a < 3; ++a) c->value[a] = (pin == 0 || has_target) ? value[a] : 0;
-    drape_surface_update_effects(s);
-    drape_surface_wake_up(s);
+    drape_layout_update_effects(s);
+    surface_wake_up(s);
     return DRAPE_OK;
 }
 
@@ -433,7 +433,7 @@ drape_result drape_surface_clear_constraints(drape_world* world, drape_surface_i
     if (!s) return DRAPE_ERROR_INVALID_HANDLE;
     drape_constraints_release(&world->constraints, &s->pins);
     drape_constraints_release(&world->constraints, &s->forces);
-    drape_surface_update_effects(s);
+    drape_layout_update_effects(s);
     return DRAPE_OK;
 }
 

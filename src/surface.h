@@ -77,6 +77,7 @@ typedef struct surface {
     drape_real solver_last_residual;    ///< of the last substep
     constraint_list pins, forces; ///< records in the world's constraint store (src/constraints.h)
     void* user_data;
+    double origin[3];            ///< world position of the surface's local frame (see surface_to_local)
 
     /* per node */
     drape_real *x, *y, *z;       ///< positions r
@@ -102,29 +103,44 @@ typedef struct surface {
     int32_t* band_degenerate;
 } surface;
 
+/// Local coordinates. Every position the arrays hold (x y z, the rest positions r, pin targets,
+/// and whatever else the core keeps of a surface in space) is relative to s->origin, kept in
+/// double; the API's world coordinates are origin + local. Convert each world-space input once,
+/// where it enters (a pin target, a collider's pose), and each output where it leaves.
+static inline void surface_to_local(const surface* s, const drape_real world[3], drape_real local[3])
+{
+    for (int a = 0; a < 3; ++a) local[a] = (drape_real)((double)world[a] - s->origin[a]);
+}
+
+/// World coordinates of a local position (computed in double, rounded once).
+static inline void surface_to_world(const surface* s, const drape_real local[3], drape_real world[3])
+{
+    for (int a = 0; a < 3; ++a) world[a] = (drape_real)((double)local[a] + s->origin[a]);
+}
+
 /// Rows of one band of work. Fixed, so that the result never depends on the thread count.
 #define SURFACE_BAND_ROWS 16
 
 /// Bytes of the arrays and header of an m x n surface.
-size_t drape_surface_bytes(int32_t m, int32_t n);
-/// Upper bound of drape_surface_bytes over all shapes: fixed part + per node part times node count.
-size_t drape_surface_bytes_fixed(void);
-size_t drape_surface_bytes_per_node(void);
+size_t drape_layout_bytes(int32_t m, int32_t n);
+/// Upper bound of drape_layout_bytes over all shapes: fixed part + per node part times node count.
+size_t drape_layout_bytes_fixed(void);
+size_t drape_layout_bytes_per_node(void);
 
 /// Points the arrays of the surface header at memory into the block that starts with it.
-void drape_surface_layout(surface* s);
+void drape_layout_arrays(surface* s);
 
 /// Fills a freshly laid-out surface from a validated def: rest state, masses, weights.
-void drape_surface_init(surface* s, const drape_surface_def* def);
+void drape_layout_init(surface* s, const drape_surface_def* def);
 
 /// Wakes the surface: any change of its state or constraints calls this.
-static inline void drape_surface_wake_up(surface* s)
+static inline void surface_wake_up(surface* s)
 {
     s->asleep = 0;
     s->calm_steps = 0;
 }
 
 /// Recomputes effects_own from material and constraint counts.
-void drape_surface_update_effects(surface* s);
+void drape_layout_update_effects(surface* s);
 
 #endif

@@ -30,7 +30,7 @@ static size_t node_array_bytes(int32_t count)
 
 static int32_t band_count_of(int32_t n) { return (n + SURFACE_BAND_ROWS - 1) / SURFACE_BAND_ROWS; }
 
-size_t drape_surface_bytes(int32_t m, int32_t n)
+size_t drape_layout_bytes(int32_t m, int32_t n)
 {
     const int32_t count = m * n, bands = band_count_of(n);
     return memory_align(sizeof(surface)) + NODE_ARRAYS * node_array_bytes(count) + array_bytes(9 * m * bands) +
@@ -38,7 +38,7 @@ size_t drape_surface_bytes(int32_t m, int32_t n)
            memory_align(sizeof(int32_t) * (size_t)bands);
 }
 
-size_t drape_surface_bytes_fixed(void)
+size_t drape_layout_bytes_fixed(void)
 {
     return memory_align(sizeof(surface)) + NODE_ARRAYS * NODE_ARRAY_SLACK + (ALL_ARRAYS - NODE_ARRAYS) * MEMORY_ALIGN +
            2 * MEMORY_ALIGN;
@@ -47,9 +47,9 @@ size_t drape_surface_bytes_fixed(void)
 /* With m, n >= 3 and B = ceil(n / 16) bands: 9 m B <= 9 m n / 16 + 9 m, 9 m + 3 m <= 4 m n,
  * 3 n <= m n and the 12 bytes a band <= one real a node, so NODE_ARRAYS + 7 reals a node bound
  * everything and surface_bytes <= fixed + count * per_node for every shape. */
-size_t drape_surface_bytes_per_node(void) { return sizeof(drape_real) * (NODE_ARRAYS + 7); }
+size_t drape_layout_bytes_per_node(void) { return sizeof(drape_real) * (NODE_ARRAYS + 7); }
 
-void drape_surface_layout(surface* s)
+void drape_layout_arrays(surface* s)
 {
     unsigned char* cursor = (unsigned char*)s + memory_align(sizeof(surface));
     const size_t node = node_array_bytes(s->count), column = array_bytes(s->m), rowb = array_bytes(s->n);
@@ -88,7 +88,7 @@ static void edge_weights(int32_t count, drape_real h, int32_t zeroed, drape_real
     }
 }
 
-void drape_surface_update_effects(surface* s)
+void drape_layout_update_effects(surface* s)
 {
     const drape_material* mat = &s->material;
     uint32_t e = 0;
@@ -101,7 +101,7 @@ void drape_surface_update_effects(surface* s)
     s->effects_own = e;
 }
 
-void drape_surface_init(surface* s, const drape_surface_def* def)
+void drape_layout_init(surface* s, const drape_surface_def* def)
 {
     const int32_t m = s->m, n = s->n;
     s->boundary = def->boundary;
@@ -157,5 +157,5 @@ void drape_surface_init(surface* s, const drape_surface_def* def)
     memset(s->ny, 0, node);
     memset(s->nz, 0, node);
     drape_model_rest_geometry(s);
-    drape_surface_update_effects(s);
+    drape_layout_update_effects(s);
 }

@@ -66,8 +66,8 @@ static int world_def_valid(const drape_world_def* def)
 static size_t pool_bytes(const drape_world_def* def)
 {
     /* Each surface: its block header and fixed part plus the slack of an unsplit gap. */
-    const size_t per_surface = drape_memory_block_cost(drape_surface_bytes_fixed()) + 2 * MEMORY_ALIGN + MEMORY_ALIGN;
-    return (size_t)def->surface_capacity * per_surface + (size_t)def->node_capacity * drape_surface_bytes_per_node();
+    const size_t per_surface = drape_memory_block_cost(drape_layout_bytes_fixed()) + 2 * MEMORY_ALIGN + MEMORY_ALIGN;
+    return (size_t)def->surface_capacity * per_surface + (size_t)def->node_capacity * drape_layout_bytes_per_node();
 }
 
 static size_t header_bytes(const drape_world_def* def)
@@ -87,7 +87,7 @@ static void relocate_surface(void* context, uint32_t owner, unsigned char* paylo
     drape_world* world = (drape_world*)context;
     surface* s = (surface*)(void*)payload;
     world->slots[owner].surface = s;
-    drape_surface_layout(s);
+    drape_layout_arrays(s);
 }
 
 static uint16_t world_tag_of(const void* memory)
@@ -158,7 +158,7 @@ drape_result drape_world_destroy(drape_world* world)
 static void wake_all(drape_world* world)
 {
     for (uint32_t i = 0; i < world->def.surface_capacity; ++i)
-        if (world->slots[i].surface) drape_surface_wake_up(world->slots[i].surface);
+        if (world->slots[i].surface) surface_wake_up(world->slots[i].surface);
 }
 
 drape_result drape_world_set_gravity(drape_world* world, const drape_real gravity[3])
