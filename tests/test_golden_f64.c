@@ -1,0 +1,32 @@
+/* Golden digests of the double build (DRAPE_DOUBLE, libdrape_f64.a): the seven sample scenes
+ * after a fixed number of iterations, their final positions and velocities hashed byte for byte
+ * (tests/golden.h says how) and compared with the digests recorded below, at 1, 2 and 4 threads
+ * and with both kernel copies.
+ *
+ * A change of the arithmetic must update these on purpose, in its own commit, with the reason.
+ * To get the new table: DRAPE_GOLDEN_PRINT=1 build/tests/test_golden_f64 (it prints the digests it
+ * found in this syntax), paste it here, and say in the commit why the bytes changed. */
+
+/* The sample pool compiled into this suite, for the double build: the Makefile links the double
+ * suites without libdrape_samples.a, whose drape_task_pool_attach fills the float layout of
+ * drape_world_def (its drape_real fields are floats there). */
+#include "task_pool.c"
+
+#include "golden.h"
+
+/* Recorded on x86-64 (gcc 12, -O2, the Makefile's flags); i386 with SSE2 and aarch64 give the same. */
+static const golden_digest golden_recorded[GOLDEN_SCENE_COUNT] = {
+    {"flag8", 2000, UINT64_C(0xb0dbaf0de4b311cd), UINT64_C(0x8a89967d1e19ab70)},
+    {"flag", 500, UINT64_C(0x9557048d21561120), UINT64_C(0x8633b5feec1718a1)},
+    {"flag_wind", 300, UINT64_C(0x9fd5309fa2b9ce1e), UINT64_C(0x5f8f496fbc4ece90)},
+    {"photo40", 200, UINT64_C(0x9601b5820f8960c3), UINT64_C(0x47316c79d2d1752b)},
+    {"armchair", 100, UINT64_C(0x8c558e83a5249281), UINT64_C(0x925ef1b25340948f)},
+    {"crumpled", 40, UINT64_C(0xaf28709f8b89b8e9), UINT64_C(0x8d2e36fb2601cf76)},
+    {"curtain", 10, UINT64_C(0x87e58b59a5c3f950), UINT64_C(0xe23720300d0e3e59)},
+};
+
+int main(void)
+{
+    static golden_suite suite = {golden_recorded, "double", {{NULL, 0, 0, 0}}};
+    return golden_run_suite("golden_f64", &suite);
+}
