@@ -11,6 +11,8 @@
 # A program the kernel cannot run (no IA-32 emulation, another CPU) runs under qemu-user;
 # test_stability, test_dynamics and test_threads are skipped there (about 2 min, 10 s and 4 s
 # natively, ten times that emulated; threads crawl under qemu-user): SKIP_EMULATED= runs them.
+# test_golden runs everywhere (its recorded digests are the cross-target check); emulated, it gets
+# DRAPE_GOLDEN_THREADS=0 and leaves out its runs with the thread pool (about 15 s each suite).
 # KNOWN_FAILURES lists target:suite:test cases whose failure is explained in
 # tests/dist/PORTABILITY.md; they are reported, and the suite counts as passed.
 #   TARGETS="i386 aarch64" PARALLEL=1 BUILD=build sh tests/dist/check_targets.sh   (from the repository root)
@@ -94,7 +96,7 @@ for target in $targets; do
   for s in $suites; do
     [ "$with_suites" = 1 ] || break
     if [ -n "$runner" ] && echo " $skip_emulated " | grep -q " $s "; then skipped="$skipped $s"; continue; fi
-    if DRAPE_BUILD="$run_dir" $runner "$out/tests/$s" > "$out/tests/$s.log" 2>&1; then
+    if DRAPE_BUILD="$run_dir" DRAPE_GOLDEN_THREADS=${runner:+0} $runner "$out/tests/$s" > "$out/tests/$s.log" 2>&1; then
       suite_pass=$((suite_pass + 1))
       continue
     fi
