@@ -216,6 +216,7 @@ static void golden_scene_test(golden_suite* suite, int index)
 #if GOLDEN_EXACT
     printf("  %s (%s), %d iterations: positions %016llx, velocities %016llx\n", entry->scene, suite->build,
            (int)entry->iterations, (unsigned long long)reference.positions, (unsigned long long)reference.velocities);
+    fflush(stdout); /* before cmocka's message on stderr */
     if (reference.positions != recorded->positions || reference.velocities != recorded->velocities) {
         fail_msg("%s (%s), %d iterations: positions %016llx, velocities %016llx; recorded %016llx, %016llx. "
                  "The arithmetic changed: if on purpose, record the new digests (DRAPE_GOLDEN_PRINT=1) in a "
