@@ -61,6 +61,17 @@ void drape_constraints_release(constraint_store* store, constraint_list* list)
     list->count = 0;
 }
 
+void drape_constraints_move_targets(constraint_store* store, constraint_list* list, const drape_real rotation[9],
+                                    const drape_real translation[3])
+{
+    for (constraint_record* c = drape_constraints_first(store, list); c; c = drape_constraints_next(store, c)) {
+        if (!c->has_target) continue;
+        const drape_real a = c->value[0], b = c->value[1], d = c->value[2];
+        for (int row = 0; row < 3; ++row)
+            c->value[row] = rotation[3 * row] * a + rotation[3 * row + 1] * b + rotation[3 * row + 2] * d + translation[row];
+    }
+}
+
 drape_pin_def drape_default_pin_def(void)
 {
     drape_pin_def def;

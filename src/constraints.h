@@ -39,6 +39,10 @@ constraint_record* drape_constraints_append(constraint_store* store, constraint_
 /// Gives every record of list back to the store and empties the list.
 void drape_constraints_release(constraint_store* store, constraint_list* list);
 
+/// Moves the target of every pin of list that has one: target <- R target + t (R row-major).
+void drape_constraints_move_targets(constraint_store* store, constraint_list* list, const drape_real rotation[9],
+                                    const drape_real translation[3]);
+
 /// The first record of list, or NULL.
 static inline constraint_record* drape_constraints_first(const constraint_store* store, const constraint_list* list)
 {

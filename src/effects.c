@@ -96,6 +96,22 @@ void drape_effects_apply_pins(const drape_world* world, surface* s, int32_t firs
     }
 }
 
+int drape_effects_pins_would_move(const drape_world* world, const surface* s)
+{
+    for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
+         c = drape_constraints_next(&world->constraints, c)) {
+        if (!drape_constraint_active(c, s->iteration)) continue;
+        const int32_t i = c->node;
+        const drape_real x = c->has_target ? c->value[0] : s->rx[i];
+        const drape_real y = c->has_target ? c->value[1] : s->ry[i];
+        const drape_real z = c->has_target ? c->value[2] : s->rz[i];
+        if (s->x[i] != x || s->y[i] != y || s->z[i] != z || s->vx[i] != 0 || s->vy[i] != 0 || s->vz[i] != 0 ||
+            s->wx[i] != 0 || s->wy[i] != 0 || s->wz[i] != 0)
+            return 1;
+    }
+    return 0;
+}
+
 int drape_effects_pending(const drape_world* world, const surface* s)
 {
     const constraint_list* lists[2] = {&s->pins, &s->forces};

@@ -17,6 +17,10 @@ void drape_effects_add_point_forces(const drape_world* world, surface* s, int32_
 /// its target, velocity 0.
 void drape_effects_apply_pins(const drape_world* world, surface* s, int32_t first, int32_t last);
 
+/// 1 if holding the pins active at the surface's current iteration would change any node (its
+/// position is not the target, or it moves).
+int drape_effects_pins_would_move(const drape_world* world, const surface* s);
+
 /// 1 if a pin or force of the surface starts or ends at a later iteration (a sleeping surface
 /// must not miss it).
 int drape_effects_pending(const drape_world* world, const surface* s);

@@ -4,6 +4,7 @@
 
 #include "check.h"
 #include "effects.h"
+#include "local_frame.h"
 #include "model.h"
 #include "semi_implicit.h"
 #include "stability.h"
@@ -228,6 +229,7 @@ static double call_effect(surface* s, int32_t phase, drape_real h)
     state.fy = s->fy;
     state.fz = s->fz;
     state.inverse_mass = s->inv_mass;
+    for (int a = 0; a < 3; ++a) state.origin[a] = s->origin[a];
     s->effect(&state, s->effect_user);
     return state.work_bound > 0 && state.work_bound < 1e300 ? state.work_bound : 0;
 }
@@ -322,7 +324,20 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     /* The wide kernels pay off from rows of 16 nodes on; shorter rows run mostly in the scalar
      * border code and the vector remainder, where they measured slower (8x8: 0.93x). */
     const uint32_t flags = drape_model_flags_for(effects) | (s->m >= 16 ? world->model_flags : 0u);
-    if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count);
+    /* Pins that move their nodes (a pin that starts, a new target) change the state before the
+     * first substep: then the whole state is kept first, so that a failed step undoes them too,
+     * and they are applied again before every attempt. Pins that already hold their nodes keep
+     * the cheaper way: the first stress pass keeps the state band by band. */
+    const int pins = (effects & EFFECT_PINS) != 0;
+    const int keep_first = pins && drape_effects_pins_would_move(world, s);
+    guard_budget budget;
+    if (keep_first) {
+        for (int32_t b = 0; b < s->band_count; ++b) {
+            drape_guard_save_band(s, b);
+            drape_guard_sum_band(s, b, 0, flags & MODEL_WIDE);
+        }
+        budget.kinetic = drape_guard_kinetic(s);
+    }
     /* "auto" follows the explicit limit, which the semi-implicit scheme does not have. */
     int32_t substeps = s->substeps != DRAPE_SUBSTEPS_AUTO ? s->substeps
                        : (s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT ? 1 : auto_substeps(world, s, dt));
@@ -332,11 +347,11 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
         s->boost_steps_left -= 1;
         if (s->boost_substeps > substeps) substeps = s->boost_substeps;
     }
-    guard_budget budget;
     double fastest2 = 0;
     for (int attempt = 0;; ++attempt) {
+        if (pins && (attempt == 0 || keep_first)) drape_effects_apply_pins(world, s, 0, s->count);
         budget.internal = run_substeps(world, s, effects, flags, dt / (drape_real)substeps, substeps, parallel,
-                                       attempt == 0, &budget.kinetic, &budget.custom);
+                                       attempt == 0 && !keep_first, &budget.kinetic, &budget.custom);
         if (drape_guard_accept(world, s, &budget, effects, &fastest2)) break;
         drape_guard_restore(s);
         s->rejected_steps += 1;
@@ -352,5 +367,6 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     s->last_substeps = substeps;
     s->iteration += 1;
     update_sleep(world, s, effects, fastest2);
+    drape_local_frame_follow(world, s);
     return DRAPE_OK;
 }

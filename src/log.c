@@ -12,6 +12,8 @@ const char* drape_result_string(drape_result result)
     case DRAPE_ERROR_BUFFER_TOO_SMALL: return "buffer too small";
     case DRAPE_ERROR_MISALIGNED: return "memory block misaligned";
     case DRAPE_ERROR_UNSTABLE: return "unstable";
+    case DRAPE_ERROR_BUSY: return "the world is stepping";
+    case DRAPE_ERROR_OVERFLOW: return "the answer would overflow";
     }
     return "unknown result";
 }

@@ -31,4 +31,12 @@ static inline int real_all_finite(const drape_real* values, size_t count)
     return sum == 0;
 }
 
+/// 1 if all count values lie within [-limit, limit] (NaN fails).
+static inline int real_all_within(const drape_real* values, size_t count, double limit)
+{
+    for (size_t i = 0; i < count; ++i)
+        if (!((double)values[i] <= limit && (double)values[i] >= -limit)) return 0;
+    return 1;
+}
+
 #endif

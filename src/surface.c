@@ -12,6 +12,17 @@
 
 /* ---- defaults and creation ---- */
 
+/* The surface behind a handle, for a call that may not run while the world steps: NULL with
+ * *result set (DRAPE_ERROR_INVALID_ARGUMENT, DRAPE_ERROR_BUSY or DRAPE_ERROR_INVALID_HANDLE). */
+static surface* resolve_idle(const drape_world* world, drape_surface_id id, const char* caller, drape_result* result)
+{
+    *result = drape_world_check_idle(world, caller);
+    if (*result != DRAPE_OK) return NULL;
+    surface* s = drape_world_resolve(world, id, caller);
+    *result = s ? DRAPE_OK : DRAPE_ERROR_INVALID_HANDLE;
+    return s;
+}
+
 drape_material drape_default_material(void)
 {
     drape_material material;
@@ -92,7 +103,16 @@ static drape_message surface_def_problem(const drape_surface_def* def)
     if (!real_is_finite(def->max_speed) || def->max_speed < 0) return DRAPE_MESSAGE_MAX_SPEED;
     if (!real_is_finite(def->sleep_speed) || def->sleep_speed < 0) return DRAPE_MESSAGE_SLEEP_SPEED;
     const double h1 = (double)def->size[0] / (def->resolution[0] - 1), h2 = (double)def->size[1] / (def->resolution[1] - 1);
-    if (!(h1 > 1e-6 && h2 > 1e-6 && h1 < 1e6 && h2 < 1e6)) return DRAPE_MESSAGE_GRID_SPACING;
+    if (!(h1 >= DRAPE_MIN_SPACING && h2 >= DRAPE_MIN_SPACING && h1 <= DRAPE_MAX_SPACING && h2 <= DRAPE_MAX_SPACING))
+        return DRAPE_MESSAGE_GRID_SPACING;
+    /* The far corner too, so that every rest position lies within the coordinate limit. */
+    double corner = 0;
+    for (int a = 0; a < 3; ++a) {
+        const double reach = fabs((double)def->origin[a]) + fabs((double)def->size[0] * (double)def->axis1[a]) +
+                             fabs((double)def->size[1] * (double)def->axis2[a]);
+        corner = reach > corner ? reach : corner;
+    }
+    if (!(corner <= DRAPE_MAX_COORDINATE)) return DRAPE_MESSAGE_COORDINATE_RANGE;
     return DRAPE_MESSAGE_NONE;
 }
 
@@ -100,7 +120,8 @@ drape_result drape_surface_create(drape_world* world, const drape_surface_def* d
 {
     static const char caller[] = "drape_surface_create";
     if (out_surface) memset(out_surface, 0, sizeof *out_surface);
-    if (!drape_world_is_live(world)) return DRAPE_ERROR_INVALID_ARGUMENT;
+    const drape_result idle = drape_world_check_idle(world, caller);
+    if (idle != DRAPE_OK) return idle;
     if (!def || !out_surface) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     if (def->internal_value != DEF_COOKIE)
         return drape_world_fail(world, DRAPE_ERROR_INVALID_DEF, caller, DRAPE_MESSAGE_DEF_NOT_DEFAULTED);
@@ -129,8 +150,9 @@ drape_result drape_surface_create(drape_world* world, const drape_surface_def* d
 
 drape_result drape_surface_destroy(drape_world* world, drape_surface_id surface_id)
 {
-    surface* s = drape_world_resolve(world, surface_id, "drape_surface_destroy");
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, "drape_surface_destroy", &result);
+    if (!s) return result;
     drape_constraints_release(&world->constraints, &s->pins);
     drape_constraints_release(&world->constraints, &s->forces);
     drape_world_release_slot(world, surface_id);
@@ -138,7 +160,9 @@ drape_result drape_surface_destroy(drape_world* world, drape_surface_id surface_
     return DRAPE_OK;
 }
 
-/* ---- the public calls that read and write a surface ---- */
+/* ---- the public calls that read and write a surface ----
+ * Positions cross the API in world coordinates and live in the arrays in the surface's local
+ * frame (surface.h): every call below converts where it reads or writes them. */
 
 static drape_result check_capacity(const drape_world* world, const surface* s, const void* xyz, size_t capacity,
                                    const char* caller)
@@ -149,25 +173,37 @@ static drape_result check_capacity(const drape_world* world, const surface* s, c
     return DRAPE_OK;
 }
 
-static void interleave(const surface* s, const drape_real* x, const drape_real* y, const drape_real* z, drape_real* xyz)
+/* Interleaves x, y, z (plus offset, in double, then rounded once) into xyz. */
+static void interleave(const surface* s, const drape_real* x, const drape_real* y, const drape_real* z,
+                       const double offset[3], drape_real* xyz)
 {
     for (int32_t i = 0; i < s->count; ++i) {
-        xyz[3 * i] = x[i];
-        xyz[3 * i + 1] = y[i];
-        xyz[3 * i + 2] = z[i];
+        xyz[3 * i] = (drape_real)((double)x[i] + offset[0]);
+        xyz[3 * i + 1] = (drape_real)((double)y[i] + offset[1]);
+        xyz[3 * i + 2] = (drape_real)((double)z[i] + offset[2]);
     }
 }
+
+/* 1 if the three arrays hold only finite numbers. */
+static int all_finite3(const surface* s, const drape_real* x, const drape_real* y, const drape_real* z)
+{
+    const size_t count = (size_t)s->count;
+    return real_all_finite(x, count) && real_all_finite(y, count) && real_all_finite(z, count);
+}
+
+static const double no_offset[3] = {0, 0, 0};
 
 static drape_result read_vectors(const drape_world* world, drape_surface_id id, drape_real* xyz, size_t capacity,
                                  int which, const char* caller)
 {
-    const surface* s = drape_world_resolve(world, id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
-    drape_result result = check_capacity(world, s, xyz, capacity, caller);
+    drape_result result;
+    const surface* s = resolve_idle(world, id, caller, &result);
+    if (!s) return result;
+    result = check_capacity(world, s, xyz, capacity, caller);
     if (result != DRAPE_OK) return result;
-    if (which == 0) interleave(s, s->x, s->y, s->z, xyz);
-    else if (which == 1) interleave(s, s->rx, s->ry, s->rz, xyz);
-    else interleave(s, s->vx, s->vy, s->vz, xyz);
+    if (which == 0) interleave(s, s->x, s->y, s->z, s->origin, xyz);
+    else if (which == 1) interleave(s, s->rx, s->ry, s->rz, s->origin, xyz);
+    else interleave(s, s->vx, s->vy, s->vz, no_offset, xyz);
     return DRAPE_OK;
 }
 
@@ -192,15 +228,18 @@ drape_result drape_surface_get_velocities(const drape_world* world, drape_surfac
 drape_result drape_surface_get_normals(drape_world* world, drape_surface_id surface_id, drape_real* xyz, size_t capacity)
 {
     static const char caller[] = "drape_surface_get_normals";
-    surface* s = drape_world_resolve(world, surface_id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
-    drape_result result = check_capacity(world, s, xyz, capacity, caller);
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, caller, &result);
+    if (!s) return result;
+    result = check_capacity(world, s, xyz, capacity, caller);
     if (result != DRAPE_OK) return result;
     /* The normals come with the stress pass; the force arrays are scratch between steps. */
     int32_t degenerate = 0;
     drape_model_stress_rows(s, 0, s->n, MODEL_NORMALS, &degenerate, s->band_scratch);
     s->degenerate_nodes = degenerate;
-    interleave(s, s->nx, s->ny, s->nz, xyz);
+    if (!all_finite3(s, s->nx, s->ny, s->nz))
+        return drape_world_fail(world, DRAPE_ERROR_OVERFLOW, caller, DRAPE_MESSAGE_OVERFLOW);
+    interleave(s, s->nx, s->ny, s->nz, no_offset, xyz);
     return DRAPE_OK;
 }
 
@@ -208,29 +247,37 @@ drape_result drape_surface_get_internal_forces(drape_world* world, drape_surface
                                                size_t capacity)
 {
     static const char caller[] = "drape_surface_get_internal_forces";
-    surface* s = drape_world_resolve(world, surface_id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
-    drape_result result = check_capacity(world, s, xyz, capacity, caller);
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, caller, &result);
+    if (!s) return result;
+    result = check_capacity(world, s, xyz, capacity, caller);
     if (result != DRAPE_OK) return result;
     drape_model_internal_force(s, drape_model_flags_for(s->effects_own | EFFECT_FLUID));
-    interleave(s, s->fx, s->fy, s->fz, xyz);
+    if (!all_finite3(s, s->fx, s->fy, s->fz))
+        return drape_world_fail(world, DRAPE_ERROR_OVERFLOW, caller, DRAPE_MESSAGE_OVERFLOW);
+    interleave(s, s->fx, s->fy, s->fz, no_offset, xyz);
     return DRAPE_OK;
 }
 
 static drape_result write_vectors(drape_world* world, drape_surface_id id, const drape_real* xyz, size_t count,
                                   int positions, const char* caller)
 {
-    surface* s = drape_world_resolve(world, id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
-    drape_result result = check_capacity(world, s, xyz, count, caller);
+    drape_result result;
+    surface* s = resolve_idle(world, id, caller, &result);
+    if (!s) return result;
+    result = check_capacity(world, s, xyz, count, caller);
     if (result != DRAPE_OK) return result;
     if (!real_all_finite(xyz, 3 * (size_t)s->count))
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_ARRAY_NOT_FINITE);
+    if (!real_all_within(xyz, 3 * (size_t)s->count, positions ? DRAPE_MAX_COORDINATE : DRAPE_MAX_VELOCITY))
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller,
+                                positions ? DRAPE_MESSAGE_COORDINATE_RANGE : DRAPE_MESSAGE_VELOCITY_RANGE);
     drape_real *x = positions ? s->x : s->vx, *y = positions ? s->y : s->vy, *z = positions ? s->z : s->vz;
+    const double* offset = positions ? s->origin : no_offset;
     for (int32_t i = 0; i < s->count; ++i) {
-        x[i] = xyz[3 * i];
-        y[i] = xyz[3 * i + 1];
-        z[i] = xyz[3 * i + 2];
+        x[i] = (drape_real)((double)xyz[3 * i] - offset[0]);
+        y[i] = (drape_real)((double)xyz[3 * i + 1] - offset[1]);
+        z[i] = (drape_real)((double)xyz[3 * i + 2] - offset[2]);
     }
     s->verlet_started = 0; /* Verlet restarts from the new state */
     surface_wake_up(s);
@@ -252,20 +299,27 @@ drape_result drape_surface_set_velocities(drape_world* world, drape_surface_id s
 drape_result drape_surface_get_energy(drape_world* world, drape_surface_id surface_id, drape_energy* energy)
 {
     static const char caller[] = "drape_surface_get_energy";
-    surface* s = drape_world_resolve(world, surface_id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, caller, &result);
+    if (!s) return result;
     if (!energy) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     int32_t degenerate = 0;
     const uint32_t flags = drape_model_flags_for(s->effects_own) | MODEL_ENERGY;
-    energy->internal = drape_model_stress_rows(s, 0, s->n, flags, &degenerate, s->band_scratch);
-    double kinetic = 0, gravity = 0;
+    const double internal = drape_model_stress_rows(s, 0, s->n, flags, &degenerate, s->band_scratch);
+    double kinetic = 0, gravity = 0, mass_total = 0;
     const double g[3] = {(double)world->gravity[0], (double)world->gravity[1], (double)world->gravity[2]};
     for (int32_t i = 0; i < s->count; ++i) {
         const double mass = 1 / (double)s->inv_mass[i];
         const double vx = (double)s->vx[i], vy = (double)s->vy[i], vz = (double)s->vz[i];
         kinetic += 0.5 * mass * (vx * vx + vy * vy + vz * vz);
         gravity -= mass * (g[0] * (double)s->x[i] + g[1] * (double)s->y[i] + g[2] * (double)s->z[i]);
+        mass_total += mass;
     }
+    /* -sum m g . (origin + r_local): the origin's part once, from the total mass. */
+    gravity -= mass_total * (g[0] * s->origin[0] + g[1] * s->origin[1] + g[2] * s->origin[2]);
+    if (!(internal - internal == 0 && kinetic - kinetic == 0 && gravity - gravity == 0))
+        return drape_world_fail(world, DRAPE_ERROR_OVERFLOW, caller, DRAPE_MESSAGE_OVERFLOW);
+    energy->internal = internal;
     energy->kinetic = kinetic;
     energy->gravity = gravity;
     return DRAPE_OK;
@@ -274,8 +328,9 @@ drape_result drape_surface_get_energy(drape_world* world, drape_surface_id surfa
 drape_result drape_surface_get_info(const drape_world* world, drape_surface_id surface_id, drape_surface_info* info)
 {
     static const char caller[] = "drape_surface_get_info";
+    /* Allowed while the world steps (it only reads counters). */
     const surface* s = drape_world_resolve(world, surface_id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    if (!s) return drape_world_is_live(world) ? DRAPE_ERROR_INVALID_HANDLE : DRAPE_ERROR_INVALID_ARGUMENT;
     if (!info) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     memset(info, 0, sizeof *info);
     info->resolution[0] = s->m;
@@ -297,34 +352,49 @@ drape_result drape_surface_get_info(const drape_world* world, drape_surface_id s
     info->spacing[0] = s->h1;
     info->spacing[1] = s->h2;
     info->user_data = s->user_data;
+    for (int a = 0; a < 3; ++a) info->origin[a] = s->origin[a];
     return DRAPE_OK;
 }
 
 drape_result drape_surface_stable_time_step(drape_world* world, drape_surface_id surface_id, drape_real* time_step)
 {
     static const char caller[] = "drape_surface_stable_time_step";
-    surface* s = drape_world_resolve(world, surface_id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, caller, &result);
+    if (!s) return result;
     if (!time_step) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     const double dt = drape_stable_time_step(world, s);
     *time_step = dt > (double)REAL_MAX ? REAL_MAX : (drape_real)dt;
     return DRAPE_OK;
 }
 
-static void rotate(const drape_real* rotation, drape_real* x, drape_real* y, drape_real* z, const drape_real* t)
+/* x <- R x, R row-major. */
+static void rotate(const drape_real* rotation, drape_real* x, drape_real* y, drape_real* z)
 {
     const drape_real a = *x, b = *y, c = *z;
-    *x = rotation[0] * a + rotation[1] * b + rotation[2] * c + t[0];
-    *y = rotation[3] * a + rotation[4] * b + rotation[5] * c + t[1];
-    *z = rotation[6] * a + rotation[7] * b + rotation[8] * c + t[2];
+    *x = rotation[0] * a + rotation[1] * b + rotation[2] * c;
+    *y = rotation[3] * a + rotation[4] * b + rotation[5] * c;
+    *z = rotation[6] * a + rotation[7] * b + rotation[8] * c;
+}
+
+/* The largest |coordinate| of the three arrays (NaN or infinity give infinity). */
+static double largest_magnitude(const surface* s, const drape_real* x, const drape_real* y, const drape_real* z)
+{
+    double largest = 0;
+    for (int32_t i = 0; i < s->count; ++i) {
+        const double values[3] = {fabs((double)x[i]), fabs((double)y[i]), fabs((double)z[i])};
+        for (int a = 0; a < 3; ++a) largest = values[a] > largest || values[a] != values[a] ? values[a] : largest;
+    }
+    return largest != largest ? HUGE_VAL : largest;
 }
 
 drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface_id, const drape_real rotation[9],
                                     const drape_real translation[3], int32_t keep_velocity)
 {
     static const char caller[] = "drape_surface_teleport";
-    surface* s = drape_world_resolve(world, surface_id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, caller, &result);
+    if (!s) return result;
     if (!rotation || !translation || !real_all_finite(rotation, 9) || !real_all_finite(translation, 3))
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_TELEPORT_NOT_FINITE);
     /* R must be a rotation: R R^T = I and det R = +1, to 1e-4. */
@@ -339,43 +409,44 @@ drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface
                                 rotation[1] * (rotation[3] * rotation[8] - rotation[5] * rotation[6]) +
                                 rotation[2] * (rotation[3] * rotation[7] - rotation[4] * rotation[6]));
     if (det < 0) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_TELEPORT_REFLECTION);
-    const drape_real none[3] = {0, 0, 0};
-    /* Refuse a move that would overflow anything, before changing anything. */
-    drape_real probe = 0;
-    for (int32_t i = 0; i < s->count; ++i) {
-        drape_real a = s->x[i], b = s->y[i], c = s->z[i], d = s->rx[i], e = s->ry[i], f = s->rz[i];
-        rotate(rotation, &a, &b, &c, translation);
-        rotate(rotation, &d, &e, &f, translation);
-        probe += (a - a) + (b - b) + (c - c) + (d - d) + (e - e) + (f - f);
-    }
+    /* world' = R (origin + local) + t = (R origin + t) + R local: the translation moves the
+     * origin (in double), the rotation turns the local arrays about it. Refuse, before changing
+     * anything, a move that takes any position past the coordinate limit. */
+    double origin[3];
+    for (int a = 0; a < 3; ++a)
+        origin[a] = (double)rotation[3 * a] * s->origin[0] + (double)rotation[3 * a + 1] * s->origin[1] +
+                    (double)rotation[3 * a + 2] * s->origin[2] + (double)translation[a];
+    double reach = largest_magnitude(s, s->x, s->y, s->z);
+    const double rest_reach = largest_magnitude(s, s->rx, s->ry, s->rz);
+    reach = rest_reach > reach ? rest_reach : reach;
     for (const constraint_record* pin = drape_constraints_first(&world->constraints, &s->pins); pin;
-         pin = drape_constraints_next(&world->constraints, pin)) {
-        drape_real a = pin->value[0], b = pin->value[1], c = pin->value[2];
-        rotate(rotation, &a, &b, &c, translation);
-        probe += (a - a) + (b - b) + (c - c);
-    }
-    if (probe != 0)
-        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_TELEPORT_OVERFLOW);
+         pin = drape_constraints_next(&world->constraints, pin))
+        for (int a = 0; a < 3; ++a)
+            if (pin->has_target && fabs((double)pin->value[a]) > reach) reach = fabs((double)pin->value[a]);
+    const double far = fabs(origin[0]) + fabs(origin[1]) + fabs(origin[2]) + 1.7320508075688772 * reach;
+    if (!(far <= DRAPE_MAX_COORDINATE))
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_COORDINATE_RANGE);
+    /* |R v| = |v| up to rounding: a velocity within the limit stays finite. */
+    for (int a = 0; a < 3; ++a) s->origin[a] = origin[a];
     for (int32_t i = 0; i < s->count; ++i) {
-        rotate(rotation, &s->x[i], &s->y[i], &s->z[i], translation);
-        rotate(rotation, &s->wx[i], &s->wy[i], &s->wz[i], none);
-        rotate(rotation, &s->rx[i], &s->ry[i], &s->rz[i], translation);
-        if (keep_velocity) rotate(rotation, &s->vx[i], &s->vy[i], &s->vz[i], none);
+        rotate(rotation, &s->x[i], &s->y[i], &s->z[i]);
+        rotate(rotation, &s->wx[i], &s->wy[i], &s->wz[i]);
+        rotate(rotation, &s->rx[i], &s->ry[i], &s->rz[i]);
+        if (keep_velocity) rotate(rotation, &s->vx[i], &s->vy[i], &s->vz[i]);
         else s->vx[i] = s->vy[i] = s->vz[i] = 0;
     }
     if (!keep_velocity) s->verlet_started = 0;
     surface_wake_up(s);
-    for (constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
-         c = drape_constraints_next(&world->constraints, c)) {
-        if (c->has_target) rotate(rotation, &c->value[0], &c->value[1], &c->value[2], translation);
-    }
+    static const drape_real none[3] = {0, 0, 0};
+    drape_constraints_move_targets(&world->constraints, &s->pins, rotation, none);
     return DRAPE_OK;
 }
 
 drape_result drape_surface_wake(drape_world* world, drape_surface_id surface_id)
 {
-    surface* s = drape_world_resolve(world, surface_id, "drape_surface_wake");
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, "drape_surface_wake", &result);
+    if (!s) return result;
     surface_wake_up(s);
     return DRAPE_OK;
 }
@@ -391,15 +462,20 @@ static drape_result add_record(drape_world* world, surface* s, const int32_t nod
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_CONSTRAINT_INTERVAL);
     if (has_target != 0 && has_target != 1)
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_PIN_HAS_TARGET);
-    if ((pin == 0 || has_target) && !real_all_finite(value, 3))
+    const int has_value = pin == 0 || has_target;
+    if (has_value && !real_all_finite(value, 3))
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_CONSTRAINT_NOT_FINITE);
+    if (has_value && !real_all_within(value, 3, pin ? DRAPE_MAX_COORDINATE : DRAPE_MAX_FORCE))
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller,
+                                pin ? DRAPE_MESSAGE_COORDINATE_RANGE : DRAPE_MESSAGE_FORCE_RANGE);
     constraint_record* c = drape_constraints_append(&world->constraints, pin ? &s->pins : &s->forces);
     if (!c) return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_CONSTRAINT_CAPACITY_USED);
     c->node = node[0] + s->m * node[1];
     c->has_target = has_target;
     c->from = from;
     c->until = until;
-    for (int a = 0; a < 3; ++a) c->value[a] = (pin == 0 || has_target) ? value[a] : 0;
+    if (pin && has_target) surface_to_local(s, value, c->value); /* a target is a position */
+    else for (int a = 0; a < 3; ++a) c->value[a] = has_value ? value[a] : 0;
     drape_layout_update_effects(s);
     surface_wake_up(s);
     return DRAPE_OK;
@@ -408,8 +484,9 @@ static drape_result add_record(drape_world* world, surface* s, const int32_t nod
 drape_result drape_surface_add_pin(drape_world* world, drape_surface_id surface_id, const drape_pin_def* pin)
 {
     static const char caller[] = "drape_surface_add_pin";
-    surface* s = drape_world_resolve(world, surface_id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, caller, &result);
+    if (!s) return result;
     if (!pin) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     if (pin->internal_value != DEF_COOKIE)
         return drape_world_fail(world, DRAPE_ERROR_INVALID_DEF, caller, DRAPE_MESSAGE_DEF_NOT_DEFAULTED);
@@ -419,8 +496,9 @@ drape_result drape_surface_add_pin(drape_world* world, drape_surface_id surface_
 drape_result drape_surface_add_force(drape_world* world, drape_surface_id surface_id, const drape_force_def* force)
 {
     static const char caller[] = "drape_surface_add_force";
-    surface* s = drape_world_resolve(world, surface_id, caller);
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, caller, &result);
+    if (!s) return result;
     if (!force) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
     if (force->internal_value != DEF_COOKIE)
         return drape_world_fail(world, DRAPE_ERROR_INVALID_DEF, caller, DRAPE_MESSAGE_DEF_NOT_DEFAULTED);
@@ -429,11 +507,11 @@ drape_result drape_surface_add_force(drape_world* world, drape_surface_id surfac
 
 drape_result drape_surface_clear_constraints(drape_world* world, drape_surface_id surface_id)
 {
-    surface* s = drape_world_resolve(world, surface_id, "drape_surface_clear_constraints");
-    if (!s) return DRAPE_ERROR_INVALID_HANDLE;
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, "drape_surface_clear_constraints", &result);
+    if (!s) return result;
     drape_constraints_release(&world->constraints, &s->pins);
     drape_constraints_release(&world->constraints, &s->forces);
     drape_layout_update_effects(s);
     return DRAPE_OK;
 }
-

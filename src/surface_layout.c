@@ -117,6 +117,7 @@ void drape_layout_init(surface* s, const drape_surface_def* def)
     s->last_substeps = def->substeps > 0 ? def->substeps : 1;
     s->material = def->material;
     s->user_data = def->user_data;
+    for (int a = 0; a < 3; ++a) s->origin[a] = (double)def->origin[a];
     s->h1 = def->size[0] / (drape_real)(m - 1);
     s->h2 = def->size[1] / (drape_real)(n - 1);
     s->inv_h1 = 1 / s->h1;
@@ -134,9 +135,10 @@ void drape_layout_init(surface* s, const drape_surface_def* def)
         for (int32_t k = 0; k < m; ++k) {
             const int32_t i = k + m * l;
             const drape_real u = s->h1 * (drape_real)k, v = s->h2 * (drape_real)l;
-            s->rx[i] = def->origin[0] + u * def->axis1[0] + v * def->axis2[0];
-            s->ry[i] = def->origin[1] + u * def->axis1[1] + v * def->axis2[1];
-            s->rz[i] = def->origin[2] + u * def->axis1[2] + v * def->axis2[2];
+            /* Local frame: node C1's rest position is the origin (surface.h). */
+            s->rx[i] = u * def->axis1[0] + v * def->axis2[0];
+            s->ry[i] = u * def->axis1[1] + v * def->axis2[1];
+            s->rz[i] = u * def->axis1[2] + v * def->axis2[2];
             s->inv_mass[i] = inv_density / (s->area1[k] * s->area2[l]);
         }
     }

@@ -21,7 +21,17 @@ drape_result drape_world_fail(const drape_world* world, drape_result result, con
     return result;
 }
 
-int drape_world_is_live(const drape_world* world) { return world && world->cookie == WORLD_COOKIE; }
+int drape_world_is_live(const drape_world* world)
+{
+    return world && world->cookie == WORLD_COOKIE && world->self == world;
+}
+
+drape_result drape_world_check_idle(const drape_world* world, const char* caller)
+{
+    if (!drape_world_is_live(world)) return DRAPE_ERROR_INVALID_ARGUMENT;
+    if (world->busy) return drape_world_fail(world, DRAPE_ERROR_BUSY, caller, DRAPE_MESSAGE_WORLD_BUSY);
+    return DRAPE_OK;
+}
 
 /* ---- defaults ---- */
 
@@ -53,7 +63,9 @@ static drape_message world_def_problem(const drape_world_def* def)
     if (def->vector_instructions != DRAPE_VECTORS_AUTO && def->vector_instructions != DRAPE_VECTORS_BASELINE)
         return DRAPE_MESSAGE_WORLD_VECTOR_INSTRUCTIONS;
     if (!real_all_finite(def->gravity, 3)) return DRAPE_MESSAGE_GRAVITY_NOT_FINITE;
+    if (!real_all_within(def->gravity, 3, DRAPE_MAX_ACCELERATION)) return DRAPE_MESSAGE_ACCELERATION_RANGE;
     if (!real_all_finite(def->fluid_velocity, 3)) return DRAPE_MESSAGE_FLUID_VELOCITY_NOT_FINITE;
+    if (!real_all_within(def->fluid_velocity, 3, DRAPE_MAX_VELOCITY)) return DRAPE_MESSAGE_VELOCITY_RANGE;
     if (!real_is_finite(def->fluid_viscosity) || def->fluid_viscosity < 0) return DRAPE_MESSAGE_FLUID_VISCOSITY;
     return DRAPE_MESSAGE_NONE;
 }
@@ -90,12 +102,25 @@ static void relocate_surface(void* context, uint32_t owner, unsigned char* paylo
     drape_layout_arrays(s);
 }
 
-static uint16_t world_tag_of(const void* memory)
+static uint32_t world_tag_of(const void* memory)
 {
-    /* Tells worlds apart without global state: a hash of the block's address (never 0). */
-    uint64_t h = (uint64_t)(uintptr_t)memory * 0x9E3779B97F4A7C15ull;
-    uint16_t tag = (uint16_t)(h >> 48);
+    /* Tells worlds apart without global state: bits 4 to 35 of the block's address (blocks are
+     * 16-byte aligned), so two blocks alive at once differ unless they lie a multiple of 64 GiB
+     * apart, mixed with the higher bits; never 0. */
+    const uint64_t address = (uint64_t)(uintptr_t)memory;
+    const uint32_t tag = (uint32_t)(address >> 4) ^ (uint32_t)(address >> 36);
     return tag ? tag : 1;
+}
+
+/* The first generation a world in this block may hand out: after the last one of a world that
+ * died in the same block (its header is still there unless the block was overwritten), so that
+ * the dead world's handles stay dead. */
+static uint32_t first_generation_in(const void* memory)
+{
+    const drape_world* previous = (const drape_world*)memory;
+    if (previous->cookie != DEAD_COOKIE || previous->self != previous) return 1;
+    const uint32_t next = previous->last_generation + 1;
+    return next == 0 || next == SLOT_LAST_GENERATION ? 1 : next;
 }
 
 drape_result drape_world_create(const drape_world_def* def, void* memory, size_t bytes, drape_world** out_world)
@@ -120,9 +145,12 @@ drape_result drape_world_create(const drape_world_def* def, void* memory, size_t
     }
     unsigned char* cursor = (unsigned char*)memory;
     drape_world* world = (drape_world*)memory;
+    const uint32_t first_generation = first_generation_in(memory);
     memset(world, 0, sizeof *world);
     world->def = *def;
     world->tag = world_tag_of(memory);
+    world->self = world;
+    world->last_generation = first_generation;
     memcpy(world->gravity, def->gravity, sizeof world->gravity);
     world->fluid_viscosity = def->fluid_viscosity;
     memcpy(world->fluid_velocity, def->fluid_velocity, sizeof world->fluid_velocity);
@@ -133,7 +161,7 @@ drape_result drape_world_create(const drape_world_def* def, void* memory, size_t
     cursor += memory_align(sizeof(constraint_record) * def->constraint_capacity);
     for (uint32_t i = 0; i < def->surface_capacity; ++i) {
         world->slots[i].surface = NULL;
-        world->slots[i].generation = 1;
+        world->slots[i].generation = first_generation;
         world->slots[i].next_free = i + 2 <= def->surface_capacity ? i + 2 : 0;
     }
     world->free_slot = 1;
@@ -149,7 +177,8 @@ drape_result drape_world_create(const drape_world_def* def, void* memory, size_t
 
 drape_result drape_world_destroy(drape_world* world)
 {
-    if (!drape_world_is_live(world)) return DRAPE_ERROR_INVALID_ARGUMENT;
+    const drape_result idle = drape_world_check_idle(world, "drape_world_destroy");
+    if (idle != DRAPE_OK) return idle;
     world->cookie = DEAD_COOKIE;
     return DRAPE_OK;
 }
@@ -164,9 +193,12 @@ static void wake_all(drape_world* world)
 drape_result drape_world_set_gravity(drape_world* world, const drape_real gravity[3])
 {
     static const char caller[] = "drape_world_set_gravity";
-    if (!drape_world_is_live(world)) return DRAPE_ERROR_INVALID_ARGUMENT;
+    const drape_result idle = drape_world_check_idle(world, caller);
+    if (idle != DRAPE_OK) return idle;
     if (!gravity || !real_all_finite(gravity, 3))
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_GRAVITY_NOT_FINITE);
+    if (!real_all_within(gravity, 3, DRAPE_MAX_ACCELERATION))
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_ACCELERATION_RANGE);
     if (memcmp(world->gravity, gravity, sizeof world->gravity) != 0) wake_all(world);
     memcpy(world->gravity, gravity, sizeof world->gravity);
     return DRAPE_OK;
@@ -175,8 +207,10 @@ drape_result drape_world_set_gravity(drape_world* world, const drape_real gravit
 drape_result drape_world_set_fluid(drape_world* world, drape_real viscosity, const drape_real velocity[3])
 {
     static const char caller[] = "drape_world_set_fluid";
-    if (!drape_world_is_live(world)) return DRAPE_ERROR_INVALID_ARGUMENT;
-    if (!velocity || !real_all_finite(velocity, 3) || !real_is_finite(viscosity) || viscosity < 0)
+    const drape_result idle = drape_world_check_idle(world, caller);
+    if (idle != DRAPE_OK) return idle;
+    if (!velocity || !real_all_finite(velocity, 3) || !real_is_finite(viscosity) || viscosity < 0 ||
+        !real_all_within(velocity, 3, DRAPE_MAX_VELOCITY))
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_ENVIRONMENT);
     if (world->fluid_viscosity != viscosity || memcmp(world->fluid_velocity, velocity, sizeof world->fluid_velocity) != 0)
         wake_all(world);
@@ -233,8 +267,9 @@ void drape_world_take_slot(drape_world* world, int32_t slot_index, surface* s, d
 {
     DRAPE_ASSERT(slot_index >= 0 && (uint32_t)slot_index + 1 == world->free_slot);
     surface_slot* slot = &world->slots[slot_index];
-    DRAPE_ASSERT(slot->surface == NULL && slot->generation != 0);
+    DRAPE_ASSERT(slot->surface == NULL && slot->generation != 0 && slot->generation != SLOT_LAST_GENERATION);
     world->free_slot = slot->next_free;
+    if (slot->generation > world->last_generation) world->last_generation = slot->generation;
     slot->surface = s;
     slot->next_free = 0;
     world->surface_count += 1;
@@ -253,8 +288,12 @@ void drape_world_release_slot(drape_world* world, drape_surface_id id)
     world->node_count -= (uint32_t)slot->surface->count;
     world->surface_count -= 1;
     slot->surface = NULL;
-    const uint16_t next_generation = (uint16_t)(slot->generation + 1);
-    slot->generation = next_generation ? next_generation : 1;
+    slot->generation += 1;
+    if (slot->generation == SLOT_LAST_GENERATION) {
+        /* Retired: a wrapped generation would bring stale handles back to life. */
+        world->retired_slots += 1;
+        return;
+    }
     slot->next_free = world->free_slot;
     world->free_slot = id.index1;
 }
@@ -283,9 +322,11 @@ static void step_small_surfaces(int32_t begin, int32_t end, uint32_t worker, voi
 drape_result drape_world_step(drape_world* world, drape_real dt)
 {
     static const char caller[] = "drape_world_step";
-    if (!drape_world_is_live(world)) return DRAPE_ERROR_INVALID_ARGUMENT;
+    const drape_result idle = drape_world_check_idle(world, caller);
+    if (idle != DRAPE_OK) return idle;
     if (!real_is_finite(dt) || dt <= 0)
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_TIME_STEP);
+    world->busy = 1;
     const int32_t slots = (int32_t)world->def.surface_capacity;
     world_step_work work;
     work.world = world;
@@ -304,5 +345,6 @@ drape_result drape_world_step(drape_world* world, drape_real dt)
         if (s->band_count >= WORLD_PARALLEL_BANDS) s->last_result = drape_integrator_step(world, s, dt, 1);
         if (s->last_result != DRAPE_OK && result == DRAPE_OK) result = s->last_result;
     }
+    world->busy = 0;
     return result;
 }

@@ -11,15 +11,21 @@
 
 typedef struct surface_slot {
     surface* surface;     ///< NULL when free
-    uint16_t generation;  ///< of the live surface, or of the next one
-    uint16_t pad;
+    uint32_t generation;  ///< of the live surface, or of the next one
     uint32_t next_free;   ///< next free slot + 1
 } surface_slot;
 
+/// A slot whose generation reaches this is retired (left out of the free list for good), so that
+/// no generation is ever handed out twice.
+#define SLOT_LAST_GENERATION 0xFFFFFFFFu
+
 struct drape_world {
     uint32_t cookie;
-    uint16_t tag;
-    uint16_t pad;
+    uint32_t tag;
+    const struct drape_world* self; ///< the world's own address: a copied block is not a world
+    uint32_t busy;            ///< 1 while drape_world_step runs (its callbacks may not call back)
+    uint32_t last_generation; ///< highest generation handed out, kept by a successor in this block
+    uint32_t retired_slots;   ///< slots whose generations ran out
     drape_world_def def;
     drape_real gravity[3];
     drape_real fluid_viscosity;
@@ -45,8 +51,12 @@ surface* drape_world_resolve(const drape_world* world, drape_surface_id id, cons
 /// Logs the message (prefixed with the caller's name) as an error and returns result.
 drape_result drape_world_fail(const drape_world* world, drape_result result, const char* caller, drape_message message);
 
-/// 1 if world is a live world made by drape_world_create.
+/// 1 if world is a live world made by drape_world_create (and its block has not moved).
 int drape_world_is_live(const drape_world* world);
+
+/// For every call that changes a world or uses a surface's scratch arrays: DRAPE_ERROR_INVALID_ARGUMENT
+/// for a dead world, DRAPE_ERROR_BUSY (logged) while it steps, else DRAPE_OK.
+drape_result drape_world_check_idle(const drape_world* world, const char* caller);
 
 /// The slot the next surface will take (its index), or -1 when the surface capacity is used up.
 int32_t drape_world_next_slot(const drape_world* world);

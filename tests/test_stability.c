@@ -524,14 +524,22 @@ static void teleport_and_speed_clamp(void** state)
     assert_float_equal(r[3 * 19 + 2], -3, 1e-4);
     free(r);
     const drape_real identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, none[3] = {0, 0, 0};
-    /* A move that would overflow is refused and changes nothing (found by the API fuzzer). */
-    const drape_real huge[3] = {3e38f, 0, 0};
+    /* A move past DRAPE_MAX_COORDINATE is refused and changes nothing (the API fuzzer found that
+     * 3e38 overflowed); one within it goes there and back exactly, the translation being kept in
+     * the surface's double origin. */
+    const drape_real huge[3] = {3e38f, 0, 0}, far[3] = {9e6f, 0, 0}, back[3] = {-9e6f, 0, 0};
     drape_real* before_huge = positions(&g);
-    assert_int_equal(drape_surface_teleport(g.tw.world, g.id, identity, huge, 1), DRAPE_OK);
     assert_int_equal(drape_surface_teleport(g.tw.world, g.id, identity, huge, 1), DRAPE_ERROR_INVALID_ARGUMENT);
+    drape_real* after_huge = positions(&g);
+    assert_memory_equal(before_huge, after_huge, sizeof(drape_real) * 3 * 400);
+    assert_int_equal(drape_surface_teleport(g.tw.world, g.id, identity, far, 1), DRAPE_OK);
+    assert_int_equal(drape_surface_teleport(g.tw.world, g.id, identity, far, 1), DRAPE_ERROR_INVALID_ARGUMENT);
     assert_true(all_finite(&g));
-    const drape_real back[3] = {-3e38f, 0, 0};
     assert_int_equal(drape_surface_teleport(g.tw.world, g.id, identity, back, 1), DRAPE_OK);
+    free(after_huge);
+    after_huge = positions(&g);
+    assert_memory_equal(before_huge, after_huge, sizeof(drape_real) * 3 * 400);
+    free(after_huge);
     free(before_huge);
     assert_int_equal(drape_surface_teleport(g.tw.world, g.id, identity, none, 0), DRAPE_OK);
     drape_surface_get_energy(g.tw.world, g.id, &after);

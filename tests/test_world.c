@@ -21,7 +21,7 @@ static void versions_and_names(void** state)
     (void)state;
     assert_int_equal(drape_version(), DRAPE_VERSION);
     assert_int_equal(drape_real_size(), sizeof(drape_real));
-    for (int r = DRAPE_OK; r <= DRAPE_ERROR_UNSTABLE; ++r) {
+    for (int r = DRAPE_OK; r <= DRAPE_ERROR_OVERFLOW; ++r) {
         const char* name = drape_result_string((drape_result)r);
         assert_non_null(name);
         assert_string_not_equal(name, "unknown result");
@@ -111,7 +111,10 @@ static void handles_are_checked(void** state)
     assert_int_equal(drape_surface_get_info(one.world, null_id, &info), DRAPE_ERROR_INVALID_HANDLE);
     /* A handle of the other world, even with the same slot and generation. */
     assert_int_equal(other.index1, id.index1);
-    assert_int_equal(other.generation, id.generation);
+    assert_int_not_equal(other.world_tag, id.world_tag);
+    drape_surface_id forged = other;
+    forged.generation = id.generation;
+    assert_false(drape_surface_is_valid(one.world, forged));
     assert_false(drape_surface_is_valid(one.world, other));
     assert_int_equal(drape_surface_get_info(one.world, other, &info), DRAPE_ERROR_INVALID_HANDLE);
     /* Stale after destroy, also when the slot is reused. */

@@ -85,7 +85,9 @@ typedef enum drape_result {
     DRAPE_ERROR_OUT_OF_MEMORY = 4,    ///< the caller's block (or a capacity of the world def) is exhausted
     DRAPE_ERROR_BUFFER_TOO_SMALL = 5, ///< a caller array is shorter than the size query said
     DRAPE_ERROR_MISALIGNED = 6,       ///< the memory block is not aligned to DRAPE_MEMORY_ALIGNMENT
-    DRAPE_ERROR_UNSTABLE = 7          ///< a step produced non-finite values; the state was kept as it was
+    DRAPE_ERROR_UNSTABLE = 7,         ///< a step produced non-finite values; the state was kept as it was
+    DRAPE_ERROR_BUSY = 8,             ///< the world is stepping: a callback called back into it (0.3)
+    DRAPE_ERROR_OVERFLOW = 9          ///< the answer would not be finite in drape_real; nothing was written (0.3)
 } drape_result;
 
 /// Names a result ("ok", "invalid argument", ...); never returns NULL.
@@ -105,8 +107,8 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
 #define DRAPE_LOG_WARNING 1
 #define DRAPE_LOG_INFO 2
 
-/// Every message the core logs, as X(id, number, text). The numbers are stable: new messages are
-/// appended with new numbers, and none is renumbered or reused, so a program (or a test) can match
+/// Every message the core logs, as X(id, number, text). The numbers are stable: new messages get
+/// new numbers (not always in order: numbers are handed out in blocks), none is renumbered or reused, so a program (or a test) can match
 /// the id and leave the wording free to improve. (Added in 0.3.)
 #define DRAPE_MESSAGES(X) \
     X(DRAPE_MESSAGE_NONE, 0, "no message") \
@@ -140,7 +142,7 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_MAX_SUBSTEPS, 28, "max_substeps must be between 1 and 100000") \
     X(DRAPE_MESSAGE_MAX_SPEED, 29, "max_speed must be finite and >= 0") \
     X(DRAPE_MESSAGE_SLEEP_SPEED, 30, "sleep_speed must be finite and >= 0") \
-    X(DRAPE_MESSAGE_GRID_SPACING, 31, "grid spacing must lie in [1e-6, 1e6]") \
+    X(DRAPE_MESSAGE_GRID_SPACING, 31, "grid spacing must lie in [DRAPE_MIN_SPACING, DRAPE_MAX_SPACING]") \
     X(DRAPE_MESSAGE_SURFACE_CAPACITY_USED, 32, "the world's surface capacity is used up") \
     X(DRAPE_MESSAGE_NODE_CAPACITY_USED, 33, "the world's node capacity is used up") \
     X(DRAPE_MESSAGE_CONSTRAINT_CAPACITY_USED, 34, "the world's constraint capacity is used up") \
@@ -159,11 +161,17 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_TELEPORT_OVERFLOW, 47, "the moved surface would not be finite") \
     X(DRAPE_MESSAGE_TIME_STEP, 48, "dt must be finite and > 0") \
     X(DRAPE_MESSAGE_ENVIRONMENT, 49, "the viscosity must be finite and >= 0 and the velocity finite") \
-    X(DRAPE_MESSAGE_UNSTABLE, 50, "a surface stayed unstable at its max_substeps; its last good state is kept")
+    X(DRAPE_MESSAGE_UNSTABLE, 50, "a surface stayed unstable at its max_substeps; its last good state is kept") \
+    X(DRAPE_MESSAGE_WORLD_BUSY, 100, "the world is stepping: its callbacks may not call into it") \
+    X(DRAPE_MESSAGE_COORDINATE_RANGE, 101, "a position lies farther than DRAPE_MAX_COORDINATE from the world origin") \
+    X(DRAPE_MESSAGE_VELOCITY_RANGE, 102, "a velocity exceeds DRAPE_MAX_VELOCITY") \
+    X(DRAPE_MESSAGE_ACCELERATION_RANGE, 103, "gravity exceeds DRAPE_MAX_ACCELERATION") \
+    X(DRAPE_MESSAGE_FORCE_RANGE, 104, "a point force exceeds DRAPE_MAX_FORCE") \
+    X(DRAPE_MESSAGE_OVERFLOW, 105, "the answer would not be finite in drape_real; nothing was written")
 
 /// The id of each message of DRAPE_MESSAGES.
 #define DRAPE_MESSAGE_ENUM_ENTRY(id, number, text) id = number,
-typedef enum drape_message { DRAPE_MESSAGES(DRAPE_MESSAGE_ENUM_ENTRY) DRAPE_MESSAGE_COUNT_ } drape_message;
+typedef enum drape_message { DRAPE_MESSAGES(DRAPE_MESSAGE_ENUM_ENTRY) } drape_message;
 #undef DRAPE_MESSAGE_ENUM_ENTRY
 
 /// The text of a message id ("unknown message" for an id outside DRAPE_MESSAGES); never NULL.
@@ -188,6 +196,20 @@ typedef void drape_finish_task_fn(void* token, void* user);
 
 /// Alignment the caller's memory block must have.
 #define DRAPE_MEMORY_ALIGNMENT 16
+
+/// Limits of what the API takes (0.3). Positions, pin targets, origins and translations are in
+/// metres within DRAPE_MAX_COORDINATE of the world origin (10 000 km: far beyond any game world,
+/// well inside what a step can square without overflow); velocities up to DRAPE_MAX_VELOCITY m/s;
+/// accelerations (gravity) up to DRAPE_MAX_ACCELERATION m/s^2; point forces up to DRAPE_MAX_FORCE N;
+/// grid spacing within [DRAPE_MIN_SPACING, DRAPE_MAX_SPACING] m, where float still resolves the
+/// motion of a step (at 1e6 m a side float's 2 m steps swallow a cloth's motion). Larger values are
+/// refused with DRAPE_ERROR_INVALID_ARGUMENT; the scene loader applies the same limits.
+#define DRAPE_MAX_COORDINATE 1e7
+#define DRAPE_MAX_VELOCITY 1e5
+#define DRAPE_MAX_ACCELERATION 1e5
+#define DRAPE_MAX_FORCE 1e9
+#define DRAPE_MIN_SPACING 1e-4
+#define DRAPE_MAX_SPACING 1e2
 
 /// "Until the end of the run" for the until field of pins and forces.
 #define DRAPE_FOREVER (-1)
@@ -227,9 +249,11 @@ typedef struct drape_effect_state {
     drape_real *fx, *fy, *fz; ///< forces of the substep (add to them in the forces phase)
     const drape_real* inverse_mass; ///< 1 / (mu A) per node
     double work_bound;       ///< set by the callback: an upper bound of the energy it adds this substep (the guard allows for it)
+    double origin[3];        ///< the surface's local frame: x, y, z above are relative to it (world = origin + x) (0.3)
 } drape_effect_state;
 
-/// A custom effect (wind field, collider): called on the stepping thread twice a substep.
+/// A custom effect (wind field, collider): called on the stepping thread twice a substep. It may
+/// change its surface's arrays; it may not call into the world (such calls return DRAPE_ERROR_BUSY).
 typedef void drape_effect_fn(drape_effect_state* state, void* user);
 
 /// A world: its capacities, environment and callbacks. Get one from drape_default_world_def().
@@ -303,10 +327,16 @@ typedef struct drape_force_def {
 } drape_force_def;
 
 /// A surface handle: slot index + 1, a generation and the owning world's tag. All zero is null.
+/// (0.3: generation and world_tag widened to 32 bits.) A slot whose generation would wrap is
+/// retired, so a stale handle never names a live surface. A world created again in the same block
+/// continues its dead predecessor's generations, so the old handles stay dead (unless the block
+/// was overwritten in between: then the core cannot tell). world_tag comes from the block's
+/// address: worlds alive at once have different tags unless their blocks lie a multiple of
+/// 64 GiB apart (the tag keeps 32 bits of the address).
 typedef struct drape_surface_id {
     uint32_t index1;
-    uint16_t generation;
-    uint16_t world_tag;
+    uint32_t generation;
+    uint32_t world_tag;
 } drape_surface_id;
 
 /// What a surface is, for size queries: node i = k + m l of every array is node [k, l].
@@ -328,6 +358,8 @@ typedef struct drape_surface_info {
     void* user_data;
     int32_t solver_iterations; ///< semi-implicit: CG iterations of the last substep (0 for the explicit schemes)
     drape_real solver_residual; ///< semi-implicit: relative residual CG reached in the last substep
+    double origin[3];       ///< the surface's local frame in world coordinates: the core steps positions relative to
+                            ///< it, so that a cloth far from the world origin behaves as at the origin (0.3)
 } drape_surface_info;
 
 /// Energies of a surface: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).
@@ -366,11 +398,18 @@ DRAPE_API drape_force_def drape_default_force_def(void);
 /// Bytes of memory a world with these capacities needs; 0 if the def is invalid.
 DRAPE_API size_t drape_world_memory_size(const drape_world_def* def);
 /// Builds a world inside memory (aligned to DRAPE_MEMORY_ALIGNMENT, bytes long); nothing is made on error.
+/// The block must stay where it is while the world lives: the world holds pointers into it. A copy
+/// of the block elsewhere is not a world (every call on it returns DRAPE_ERROR_INVALID_ARGUMENT).
 DRAPE_API drape_result drape_world_create(const drape_world_def* def, void* memory, size_t bytes,
                                           drape_world** out_world);
 /// Ends a world: its handles become invalid and the caller may reuse the memory.
 DRAPE_API drape_result drape_world_destroy(drape_world* world);
 /// Advances every surface by dt seconds (each in its own substeps) and counts one iteration.
+/// Per surface: a surface whose step fails (DRAPE_ERROR_UNSTABLE) keeps exactly the state it had
+/// before the call, pinned nodes included, and does not count the iteration; the other surfaces
+/// advance. The result is the first failure in slot order, or DRAPE_OK. While it runs, the
+/// world's callbacks may not call into this world: every call but drape_surface_is_valid,
+/// drape_surface_get_info and drape_world_get_counters returns DRAPE_ERROR_BUSY and changes nothing.
 DRAPE_API drape_result drape_world_step(drape_world* world, drape_real dt);
 /// Sets the gravity acceleration of every surface.
 DRAPE_API drape_result drape_world_set_gravity(drape_world* world, const drape_real gravity[3]);
