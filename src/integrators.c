@@ -331,6 +331,7 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     const int pins = (effects & EFFECT_PINS) != 0;
     const int keep_first = pins && drape_effects_pins_would_move(world, s);
     guard_budget budget;
+    budget.time_step = dt;
     if (keep_first) {
         for (int32_t b = 0; b < s->band_count; ++b) {
             drape_guard_save_band(s, b);

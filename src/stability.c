@@ -286,7 +286,13 @@ int drape_guard_accept(const drape_world* world, const surface* s, const guard_b
     /* By Cauchy-Schwarz, with M the total mass: sum m g |dr| <= g sqrt(M sum m dr^2), and the
      * fluid's sum nu A |u - v| |dr| <= (nu / mu) (|u| sqrt(M S) + sqrt(2 K S)), S = sum m dr^2. */
     const double mass = (double)s->material.density * (double)(s->h1 * s->h2) * (double)((s->m - 1) * (s->n - 1));
-    const double root_moved = sqrt(sums.moved);
+    /* The motion float shows can be far less than the motion the velocities made: where a
+     * substep's v h is below half an ulp of the coordinates, positions do not change at all, and
+     * a bound from them alone refused every step (80 substeps of the paper's flag). The
+     * velocities bound it too: sum m |dr|^2 <= dt^2 sum m ((|v0| + |v1|) / 2)^2 <= dt^2 (K0 + K1). */
+    const double step = (double)budget->time_step;
+    const double kinematic = step * step * (budget->kinetic + sums.kinetic);
+    const double root_moved = sqrt(sums.moved > kinematic ? sums.moved : kinematic);
     double sources = root_moved * (g * sqrt(mass) + fluid * (wind * sqrt(mass) + sqrt(2 * sums.kinetic)));
     if (effects & EFFECT_FORCES) {
         for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->forces); c;
@@ -294,7 +300,11 @@ int drape_guard_accept(const drape_world* world, const surface* s, const guard_b
             const int32_t i = c->node;
             const double dx = (double)(s->x[i] - s->backup[0][i]), dy = (double)(s->y[i] - s->backup[1][i]),
                          dz = (double)(s->z[i] - s->backup[2][i]);
-            sources += sqrt(dx * dx + dy * dy + dz * dz) *
+            const double v0 = sqrt((double)(s->backup[3][i] * s->backup[3][i] + s->backup[4][i] * s->backup[4][i] +
+                                            s->backup[5][i] * s->backup[5][i]));
+            const double v1 = sqrt((double)(s->vx[i] * s->vx[i] + s->vy[i] * s->vy[i] + s->vz[i] * s->vz[i]));
+            const double shown = sqrt(dx * dx + dy * dy + dz * dz), travelled = step * (v0 + v1) / 2;
+            sources += (shown > travelled ? shown : travelled) *
                        sqrt((double)(c->value[0] * c->value[0] + c->value[1] * c->value[1] + c->value[2] * c->value[2]));
         }
     }

@@ -30,6 +30,7 @@ typedef struct guard_budget {
     double kinetic;  ///< K at the start of the step
     double internal; ///< U at the start of the step (from the first force pass)
     double custom;   ///< the work bounds a custom effect reported over the step
+    drape_real time_step; ///< dt of the whole step
 } guard_budget;
 
 /// Kinetic energy from the band sums of drape_guard_sum_band.
