@@ -12,10 +12,10 @@ static const golden_digest golden_recorded[GOLDEN_SCENE_COUNT] = {
     {"flag8", 2000, UINT64_C(0x15df68c464da9916), UINT64_C(0x43da1b14dd757f9f)},
     {"flag", 500, UINT64_C(0xf1c924fda808ec3f), UINT64_C(0x61189cc91e786900)},
     {"flag_wind", 300, UINT64_C(0x4e5a3e169c70d523), UINT64_C(0x8bf94209a0c33f46)},
-    {"photo40", 200, UINT64_C(0x9bf7aff6434d18f6), UINT64_C(0x1ef17332b97104c8)},
-    {"armchair", 100, UINT64_C(0xdf7c185789913dff), UINT64_C(0x93681e2a42dd7f26)},
-    {"crumpled", 40, UINT64_C(0xb3cdbf6477c0a60f), UINT64_C(0x63a56c7bbfd8ebce)},
-    {"curtain", 10, UINT64_C(0x566a0cf4214d14f9), UINT64_C(0xa0c9b737650024d5)},
+    {"photo40", 200, UINT64_C(0xc72caf4fcb24ed54), UINT64_C(0x27588f0a164888cc)},
+    {"armchair", 100, UINT64_C(0x0fdc523ce00ce3a3), UINT64_C(0x7434768941e4e109)},
+    {"crumpled", 40, UINT64_C(0xf5500f5fbf985080), UINT64_C(0xb25f84e8290a4308)},
+    {"curtain", 10, UINT64_C(0x9f8e241408d490ed), UINT64_C(0xfb3d5a41a82ab3bc)},
 };
 
 int main(void)

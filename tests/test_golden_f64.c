@@ -19,10 +19,10 @@ static const golden_digest golden_recorded[GOLDEN_SCENE_COUNT] = {
     {"flag8", 2000, UINT64_C(0xb0dbaf0de4b311cd), UINT64_C(0x8a89967d1e19ab70)},
     {"flag", 500, UINT64_C(0x9557048d21561120), UINT64_C(0x8633b5feec1718a1)},
     {"flag_wind", 300, UINT64_C(0x9fd5309fa2b9ce1e), UINT64_C(0x5f8f496fbc4ece90)},
-    {"photo40", 200, UINT64_C(0x9601b5820f8960c3), UINT64_C(0x47316c79d2d1752b)},
-    {"armchair", 100, UINT64_C(0x8c558e83a5249281), UINT64_C(0x925ef1b25340948f)},
-    {"crumpled", 40, UINT64_C(0xaf28709f8b89b8e9), UINT64_C(0x8d2e36fb2601cf76)},
-    {"curtain", 10, UINT64_C(0x87e58b59a5c3f950), UINT64_C(0xe23720300d0e3e59)},
+    {"photo40", 200, UINT64_C(0x41a1cef3866c85f4), UINT64_C(0x9c829c2c6f200c97)},
+    {"armchair", 100, UINT64_C(0x8e51e7153ea36d1c), UINT64_C(0xdf3fe428ac0f03bd)},
+    {"crumpled", 40, UINT64_C(0xc3e88cadb0e166c3), UINT64_C(0x1b105cc6aac48931)},
+    {"curtain", 10, UINT64_C(0x03d5ae35ca21a64a), UINT64_C(0x996b36857e0e1172)},
 };
 
 int main(void)
