@@ -29,6 +29,7 @@ static int signal_of(void (*breach)(void))
         /* CMocka catches these signals to report a failed test; the child must die of them. */
         const int caught[] = {SIGILL, SIGTRAP, SIGSEGV, SIGBUS, SIGFPE, SIGABRT};
         for (size_t i = 0; i < sizeof caught / sizeof caught[0]; ++i) signal(caught[i], SIG_DFL);
+        alarm(30); /* a breach the core misses must not hang the suite */
         breach();
         _exit(0);
     }
@@ -45,7 +46,7 @@ static void expect_trap(void (*breach)(void))
 #else
     const int signal_number = signal_of(breach);
     print_message("  the core trapped with signal %d\n", signal_number);
-    assert_int_not_equal(signal_number, 0);
+    assert_true(signal_number == SIGILL || signal_number == SIGTRAP); /* __builtin_trap: ud2, brk */
 #endif
 }
 

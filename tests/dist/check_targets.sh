@@ -9,8 +9,9 @@
 #   aarch64  aarch64-linux-gnu-gcc (gcc-aarch64-linux-gnu, libcmocka-dev:arm64), run under
 #            qemu-aarch64 -L /usr/aarch64-linux-gnu
 # A program the kernel cannot run (no IA-32 emulation, another CPU) runs under qemu-user;
-# test_stability, test_dynamics and test_threads are skipped there (about 2 min, 10 s and 4 s
-# natively, ten times that emulated; threads crawl under qemu-user): SKIP_EMULATED= runs them.
+# test_stability, test_dynamics and test_threads are skipped there (10-25 s, 10 s and 4 s
+# natively, ten times that emulated; threads crawl under qemu-user), and test_asserts (its forked
+# children's traps did not come back under qemu-aarch64): SKIP_EMULATED= runs them.
 # test_golden runs everywhere (its recorded digests are the cross-target check); emulated, it gets
 # DRAPE_GOLDEN_THREADS=0 and leaves out its runs with the thread pool (about 15 s each suite).
 # KNOWN_FAILURES lists target:suite:test cases whose failure is explained in
@@ -21,7 +22,7 @@ set -eu
 build=${BUILD:-build}
 make=${MAKE:-make}
 targets=${TARGETS:-i386 i386-x87 aarch64}
-skip_emulated=${SKIP_EMULATED-test_stability test_dynamics test_threads}
+skip_emulated=${SKIP_EMULATED-test_stability test_dynamics test_threads test_asserts}
 # i386: the ABI returns a float in the x87 register st(0), and loading a signalling NaN there
 # makes it quiet, so half 0x7c01 comes back from drape_vertex_half_to_float as 0x7e01.
 known_failures=${KNOWN_FAILURES-i386:test_vertex:half_round_trips_all_65536}
