@@ -102,25 +102,36 @@ static void relocate_surface(void* context, uint32_t owner, unsigned char* paylo
     drape_layout_arrays(s);
 }
 
-static uint32_t world_tag_of(const void* memory)
+static uint32_t world_tag_of(const void* memory, uint32_t epoch)
 {
     /* Tells worlds apart without global state: bits 4 to 35 of the block's address (blocks are
      * 16-byte aligned), so two blocks alive at once differ unless they lie a multiple of 64 GiB
-     * apart, mixed with the higher bits; never 0. */
+     * apart, mixed with the higher bits and with the block's epoch; never 0. */
     const uint64_t address = (uint64_t)(uintptr_t)memory;
-    const uint32_t tag = (uint32_t)(address >> 4) ^ (uint32_t)(address >> 36);
+    const uint32_t tag = ((uint32_t)(address >> 4) ^ (uint32_t)(address >> 36)) ^ (epoch * 0x9E3779B9u);
     return tag ? tag : 1;
 }
 
-/* The first generation a world in this block may hand out: after the last one of a world that
- * died in the same block (its header is still there unless the block was overwritten), so that
- * the dead world's handles stay dead. */
-static uint32_t first_generation_in(const void* memory)
+/* Where a world in this block starts its generations: after the last one of a world that died
+ * in the same block (its header is still there unless the block was overwritten), so that the
+ * dead world's handles stay dead. When the generations run out, they start again at 1 in a new
+ * epoch, which changes the block's tag: the old handles then name another world. */
+typedef struct incarnation {
+    uint32_t first_generation, epoch;
+} incarnation;
+
+static incarnation incarnation_in(const void* memory)
 {
     const drape_world* previous = (const drape_world*)memory;
-    if (previous->cookie != DEAD_COOKIE || previous->self != previous) return 1;
+    incarnation fresh = {1, 0};
+    if (previous->cookie != DEAD_COOKIE || previous->self != previous) return fresh;
     const uint32_t next = previous->last_generation + 1;
-    return next == 0 || next == SLOT_LAST_GENERATION ? 1 : next;
+    incarnation result = {next, previous->epoch};
+    if (next == 0 || next >= SLOT_LAST_GENERATION) {
+        result.first_generation = 1;
+        result.epoch = previous->epoch + 1;
+    }
+    return result;
 }
 
 drape_result drape_world_create(const drape_world_def* def, void* memory, size_t bytes, drape_world** out_world)
@@ -145,10 +156,12 @@ drape_result drape_world_create(const drape_world_def* def, void* memory, size_t
     }
     unsigned char* cursor = (unsigned char*)memory;
     drape_world* world = (drape_world*)memory;
-    const uint32_t first_generation = first_generation_in(memory);
+    const incarnation life = incarnation_in(memory);
+    const uint32_t first_generation = life.first_generation;
     memset(world, 0, sizeof *world);
     world->def = *def;
-    world->tag = world_tag_of(memory);
+    world->epoch = life.epoch;
+    world->tag = world_tag_of(memory, life.epoch);
     world->self = world;
     world->last_generation = first_generation;
     memcpy(world->gravity, def->gravity, sizeof world->gravity);

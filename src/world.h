@@ -25,6 +25,7 @@ struct drape_world {
     const struct drape_world* self; ///< the world's own address: a copied block is not a world
     uint32_t busy;            ///< 1 while drape_world_step runs (its callbacks may not call back)
     uint32_t last_generation; ///< highest generation handed out, kept by a successor in this block
+    uint32_t epoch;           ///< how often the generations of this block started again (part of the tag)
     uint32_t retired_slots;   ///< slots whose generations ran out
     drape_world_def def;
     drape_real gravity[3];

@@ -331,7 +331,19 @@ static void handles_stay_dead(void** state)
         assert_true(fresh[i].generation > old_handles[1].generation);
         assert_false(drape_surface_is_valid(again, old_handles[i]));
     }
-    tw.world = again;
+    /* When a block's generations run out, the next world starts them again under a new tag. */
+    again->last_generation = SLOT_LAST_GENERATION - 1;
+    const drape_surface_id late = fresh[0];
+    assert_int_equal(drape_world_destroy(again), DRAPE_OK);
+    drape_world* renewed = NULL;
+    assert_int_equal(drape_world_create(&wdef, tw.memory, tw.bytes, &renewed), DRAPE_OK);
+    drape_surface_id restarted;
+    assert_int_equal(drape_surface_create(renewed, &def, &restarted), DRAPE_OK);
+    assert_int_equal(restarted.generation, 1);
+    assert_int_not_equal(restarted.world_tag, late.world_tag);
+    assert_false(drape_surface_is_valid(renewed, late));
+    for (int i = 0; i < 2; ++i) assert_false(drape_surface_is_valid(renewed, old_handles[i]));
+    tw.world = renewed;
     test_world_free(&tw);
 }
 

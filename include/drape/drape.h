@@ -330,7 +330,8 @@ typedef struct drape_force_def {
 /// (0.3: generation and world_tag widened to 32 bits.) A slot whose generation would wrap is
 /// retired, so a stale handle never names a live surface. A world created again in the same block
 /// continues its dead predecessor's generations, so the old handles stay dead (unless the block
-/// was overwritten in between: then the core cannot tell). world_tag comes from the block's
+/// was overwritten in between: then the core cannot tell; when a block's generations run out they
+/// start again under a new tag). world_tag comes from the block's
 /// address: worlds alive at once have different tags unless their blocks lie a multiple of
 /// 64 GiB apart (the tag keeps 32 bits of the address).
 typedef struct drape_surface_id {
