@@ -11,7 +11,15 @@ CC      ?= cc
 CXX     ?= c++
 AR      ?= ar
 BUILD   ?= build
+# OPT: optimisation of the samples and tests (default -O2). The core
+# (src/ and adapters/, both libraries) is built with OPT_CORE, -O3 by default; `make OPT=-O0`
+# sets both, `make OPT=-O0 OPT_CORE=-O3` only the samples and tests.
 OPT     ?= -O2
+ifneq ($(filter command line environment,$(origin OPT)),)
+OPT_CORE ?= $(OPT)
+else
+OPT_CORE ?= -O3
+endif
 # ARCH: extra code-generation flags, e.g. ARCH=-march=native for AVX2 on the build machine
 # (the default is the portable baseline of the compiler's target).
 ARCH    ?=
@@ -28,14 +36,14 @@ WARN    := -Wall -Wextra -pedantic -Wmissing-prototypes -Wstrict-prototypes -Wsh
 ifeq ($(WERROR),1)
 WARN    += -Werror
 endif
-BASE    := -std=c99 $(OPT) $(ARCH) -g -ffp-contract=off -fno-math-errno -fPIC -Iinclude
+BASE    := -std=c99 $(ARCH) -g -ffp-contract=off -fno-math-errno -fPIC -Iinclude
 ifeq ($(SANITIZE),1)
 override BUILD := $(BUILD)/sanitize
 BASE    += -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 LDSAN   := -fsanitize=address,undefined
 endif
-CFLAGS_CORE   := $(BASE) $(WARN) $(CORE_ASSERTS) -fvisibility=hidden -DDRAPE_BUILD_SHARED -Isrc -O3 -fno-trapping-math -fopenmp-simd -DDRAPE_SIMD_PRAGMAS
-CFLAGS_SAMPLE := $(BASE) $(WARN) -D_POSIX_C_SOURCE=200809L
+CFLAGS_CORE   := $(OPT_CORE) $(BASE) $(WARN) $(CORE_ASSERTS) -fvisibility=hidden -DDRAPE_BUILD_SHARED -Isrc -fno-trapping-math -fopenmp-simd -DDRAPE_SIMD_PRAGMAS
+CFLAGS_SAMPLE := $(OPT) $(BASE) $(WARN) -D_POSIX_C_SOURCE=200809L
 LDLIBS        := -lm -lpthread $(LDSAN)
 
 CORE_SRC    := $(wildcard src/*.c)
@@ -101,12 +109,21 @@ $(BUILD)/bench/%: samples/bench/%.c $(LIBSAMPLES) $(LIB32)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_SAMPLE) -O3 -Isamples/common -o $@ $< $(LIBSAMPLES) $(LIB32) $(LDLIBS)
 
-# Test suites: CMocka, installed on demand so that `make test` works on a fresh Debian machine.
+# Test suites: CMocka. When its header is missing, `make test` says so and installs
+# libcmocka-dev with apt-get: directly as root, through sudo otherwise (sudo may ask for a
+# password); with neither, it prints the command to run and stops.
+CMOCKA_INSTALL := apt-get update && apt-get install -y libcmocka-dev
 cmocka:
-	@if [ ! -f /usr/include/cmocka.h ]; then \
-	  echo "make: libcmocka-dev is missing; installing it with apt-get"; \
-	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
-	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq libcmocka-dev >/dev/null; \
+	@if ! printf '#include <cmocka.h>\n' | $(CC) -E -x c - >/dev/null 2>&1; then \
+	  echo "make: the test suites need CMocka (Debian package libcmocka-dev), which is not installed"; \
+	  if ! command -v apt-get >/dev/null 2>&1; then \
+	    echo "make: no apt-get here: install CMocka with this system's package manager, then run make test again"; exit 1; \
+	  elif [ "$$(id -u)" = 0 ]; then SUDO=; \
+	  elif command -v sudo >/dev/null 2>&1; then SUDO="sudo "; \
+	  else echo "make: not root and no sudo: as root, run  $(CMOCKA_INSTALL)  then make test again"; exit 1; fi; \
+	  echo "make: installing it: $${SUDO}apt-get update && $${SUDO}apt-get install -y libcmocka-dev"; \
+	  $${SUDO}apt-get update -qq && DEBIAN_FRONTEND=noninteractive $${SUDO}apt-get install -y -qq libcmocka-dev >/dev/null \
+	    || { echo "make: the install failed: run  $(CMOCKA_INSTALL)  as root, then make test again"; exit 1; }; \
 	fi
 
 $(BUILD)/tests/%_f64: tests/%_f64.c $(wildcard tests/*.h) $(LIB64) $(LIBSAMPLES) | cmocka

@@ -1,5 +1,5 @@
-/* Tests of the JSON reader (adapters/json/json.c, json_number.c): the JSONTestSuite conformance
- * cases, tokens, errors with line and column, depth, strings, and number conversion. */
+/* Tests of the JSON reader (adapters/json/json.c, json_number.c): the project's own conformance
+ * cases (tests/fixtures/json), JSONTestSuite's when it is beside the repository, tokens, errors with line and column, depth, strings, and number conversion. */
 #include <dirent.h>
 #include <locale.h>
 #include <setjmp.h>
@@ -15,6 +15,10 @@
 #include "drape/drape_json.h"
 #include "support.h"
 
+/* The project's own cases: y_ must be accepted, n_ rejected, i_ survived (either answer). */
+#define OWN_DIR "tests/fixtures/json"
+/* JSONTestSuite (github.com/nst/JSONTestSuite), used when a checkout sits beside the repository
+ * (CI has one); DRAPE_JSON_SUITE names another folder. Without it the test says so and skips. */
 #define SUITE_DIR "../shared/conformance/jsontestsuite/test_parsing"
 
 /* strtod is replaced in this program so that a test can tell whether the reader calls it;
@@ -80,17 +84,16 @@ static drape_json_result parse_all(const char* text, size_t length, int32_t dept
     return second;
 }
 
-static void test_conformance_suite(void** state) {
-    DIR* dir = opendir(SUITE_DIR);
+typedef struct conformance_counts {
+    int accepted;
+    int rejected;
+    int survived;
+} conformance_counts;
+
+/* Runs every y_, n_ and i_ file of folder; fails on the first y_ rejected or n_ accepted. */
+static conformance_counts run_conformance_folder(DIR* dir, const char* folder) {
+    conformance_counts counts = {0, 0, 0};
     struct dirent* entry;
-    int accepted = 0;
-    int rejected = 0;
-    int survived = 0;
-    (void)state;
-    if (dir == NULL) {
-        fail_msg("the conformance suite is missing: %s (run from the repository root with shared/ beside it)",
-                 SUITE_DIR);
-    }
     while ((entry = readdir(dir)) != NULL) {
         char path[1024];
         const char* name = entry->d_name;
@@ -101,29 +104,63 @@ static void test_conformance_suite(void** state) {
         if (n < 6 || strcmp(name + n - 5, ".json") != 0 || name[1] != '_') {
             continue;
         }
-        snprintf(path, sizeof path, SUITE_DIR "/%s", name);
+        snprintf(path, sizeof path, "%s/%s", folder, name);
         text = read_file(path, &length);
         r = parse_all(text, length, 0);
         free(text);
         if (name[0] == 'y') {
             if (r != DRAPE_JSON_OK) {
-                fail_msg("%s: rejected valid JSON (%s)", name, drape_json_result_string(r));
+                fail_msg("%s: rejected valid JSON (%s)", path, drape_json_result_string(r));
             }
-            accepted++;
+            counts.accepted++;
         } else if (name[0] == 'n') {
             if (r == DRAPE_JSON_OK) {
-                fail_msg("%s: accepted invalid JSON", name);
+                fail_msg("%s: accepted invalid JSON", path);
             }
-            rejected++;
+            counts.rejected++;
         } else if (name[0] == 'i') {
-            survived++;
+            counts.survived++;
         }
     }
+    return counts;
+}
+
+static void test_own_conformance_cases(void** state) {
+    DIR* dir = opendir(OWN_DIR);
+    conformance_counts counts;
+    (void)state;
+    if (dir == NULL) {
+        fail_msg("cannot open %s (run from the repository root)", OWN_DIR);
+    }
+    counts = run_conformance_folder(dir, OWN_DIR);
     closedir(dir);
-    print_message("conformance: %d y_ accepted, %d n_ rejected, %d i_ survived\n", accepted, rejected, survived);
-    assert_true(accepted >= 90);
-    assert_true(rejected >= 180);
-    assert_true(survived >= 30);
+    print_message("own cases: %d y_ accepted, %d n_ rejected, %d i_ survived\n", counts.accepted, counts.rejected,
+                  counts.survived);
+    /* As many as the folder holds today, so that a lost file is noticed. */
+    assert_true(counts.accepted >= 20);
+    assert_true(counts.rejected >= 40);
+    assert_true(counts.survived >= 5);
+}
+
+static void test_conformance_suite(void** state) {
+    const char* folder = getenv("DRAPE_JSON_SUITE") != NULL ? getenv("DRAPE_JSON_SUITE") : SUITE_DIR;
+    DIR* dir = opendir(folder);
+    conformance_counts counts;
+    (void)state;
+    if (dir == NULL) {
+        print_message("conformance: skipped, JSONTestSuite not found at %s (it is not part of the repository; "
+                      "the project's own cases in " OWN_DIR " ran; set DRAPE_JSON_SUITE to a test_parsing folder "
+                      "to run it)\n",
+                      folder);
+        skip();
+    }
+    counts = run_conformance_folder(dir, folder);
+    closedir(dir);
+    print_message("conformance: %d y_ accepted, %d n_ rejected, %d i_ survived\n", counts.accepted, counts.rejected,
+                  counts.survived);
+    assert_true(counts.accepted >= 90);
+    assert_true(counts.rejected >= 180);
+    assert_true(counts.survived >= 30);
 }
 
 static void test_tokens_describe_the_tree(void** state) {
@@ -378,6 +415,7 @@ static void test_numbers_do_not_depend_on_the_locale(void** state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_own_conformance_cases),
         cmocka_unit_test(test_conformance_suite),
         cmocka_unit_test(test_tokens_describe_the_tree),
         cmocka_unit_test(test_errors_name_line_and_column),
