@@ -131,6 +131,127 @@ static int names_position(const char* line, const char* file) {
     return p[0] == ':' && p[1] == ' ';
 }
 
+/* Parses text with drape_scene_parse_all_errors into errors[0..capacity); returns the result. */
+static drape_scene_result parse_all_errors(const char* text, drape_scene_error* errors, int32_t capacity,
+                                           int32_t* count) {
+    size_t bytes = 0;
+    drape_scene scene;
+    drape_scene_result r = drape_scene_workspace_size(text, strlen(text), &bytes, &errors[0]);
+    void* workspace;
+    if (r != DRAPE_SCENE_OK) {
+        *count = 1;
+        return r;
+    }
+    workspace = malloc(bytes > 0 ? bytes : 1);
+    assert_non_null(workspace);
+    r = drape_scene_parse_all_errors(text, strlen(text), workspace, bytes, &scene, errors, capacity, count);
+    free(workspace);
+    return r;
+}
+
+#define MULTI_DIR "tests/fixtures/scenes/multi"
+
+static void test_three_mistakes_give_three_located_lines(void** state) {
+    drape_scene_error errors[DRAPE_SCENE_MAX_ERRORS];
+    drape_scene_error first;
+    drape_scene scene;
+    void* workspace = NULL;
+    int32_t count = 0;
+    size_t length;
+    char* text = read_text(MULTI_DIR "/three_mistakes.json", &length);
+    char err[4096];
+    char* line;
+    int i;
+    static const char* const expected[3] = {
+        MULTI_DIR "/three_mistakes.json:6:35: surface.material.dampnig: unknown key \"dampnig\" (did you mean \"damping\"?)",
+        MULTI_DIR "/three_mistakes.json:9:18: simulation.time_step: expected a number > 0, got 0",
+        MULTI_DIR "/three_mistakes.json:10:34: simulation.pins[0].nodes[1][0]: expected an integer <= 19 (k of a grid of m "
+                  "= 20 nodes), got 25"};
+    (void)state;
+    assert_int_equal(parse_all_errors(text, errors, DRAPE_SCENE_MAX_ERRORS, &count), DRAPE_SCENE_ERROR_SCENE);
+    assert_int_equal(count, 3);
+    for (i = 0; i < 3; i++) {
+        char formatted[512];
+        assert_int_equal(errors[i].result, DRAPE_SCENE_ERROR_SCENE);
+        drape_scene_format_error(&errors[i], MULTI_DIR "/three_mistakes.json", formatted, sizeof formatted);
+        assert_string_equal(formatted, expected[i]);
+    }
+    /* The one-error call still reports the first of them, as before. */
+    assert_int_equal(parse_text(text, &scene, &first, &workspace), DRAPE_SCENE_ERROR_SCENE);
+    assert_string_equal(first.path, errors[0].path);
+    assert_int_equal(first.line, 6);
+    free(workspace);
+    /* A capacity of one keeps one error and still counts all three. */
+    assert_int_equal(parse_all_errors(text, errors, 1, &count), DRAPE_SCENE_ERROR_SCENE);
+    assert_int_equal(count, 3);
+    assert_string_equal(errors[0].path, "surface.material.dampnig");
+    free(text);
+    /* drape-run prints the three, one a line, with the scene error's exit code. */
+    assert_int_equal(run_tool(MULTI_DIR "/three_mistakes.json", err, sizeof err), 3);
+    assert_int_equal(count_lines(err), 3);
+    line = err;
+    for (i = 0; i < 3; i++) {
+        char* end = strchr(line, '\n');
+        assert_non_null(end);
+        *end = '\0';
+        assert_true(names_position(line, MULTI_DIR "/three_mistakes.json"));
+        assert_string_equal(line, expected[i]);
+        line = end + 1;
+    }
+}
+
+static void test_a_mistake_is_reported_once_not_again_by_what_depends_on_it(void** state) {
+    /* A bad resolution leaves the node indices unchecked (the grid is unknown); a bad "from" leaves
+     * "until > from" unchecked; a bad size leaves the spacing unchecked. */
+    static const char* const text =
+        "{\"format\": \"drape-scene/1\", \"surface\": {\"size\": [0, 1], \"resolution\": [2, 20]},\n"
+        " \"simulation\": {\"pins\": [{\"nodes\": [[19, 0], {\"row\": 40}], \"from\": -1, \"until\": 0}]}}";
+    drape_scene_error errors[DRAPE_SCENE_MAX_ERRORS];
+    int32_t count = 0;
+    (void)state;
+    assert_int_equal(parse_all_errors(text, errors, DRAPE_SCENE_MAX_ERRORS, &count), DRAPE_SCENE_ERROR_SCENE);
+    assert_int_equal(count, 3);
+    assert_string_equal(errors[0].path, "surface.size[0]");
+    assert_string_equal(errors[1].path, "surface.resolution[0]");
+    assert_string_equal(errors[2].path, "simulation.pins[0].from");
+    assert_int_equal(errors[2].line, 2);
+}
+
+static void test_errors_stop_at_the_limit_and_syntax_at_the_first(void** state) {
+    char text[4096];
+    char err[16384];
+    char path[512];
+    size_t n;
+    int i;
+    drape_scene_error errors[DRAPE_SCENE_MAX_ERRORS];
+    int32_t count = 0;
+    FILE* f;
+    (void)state;
+    n = (size_t)snprintf(text, sizeof text, "{\"format\": \"drape-scene/1\"");
+    for (i = 0; i < 30; i++) {
+        n += (size_t)snprintf(text + n, sizeof text - n, ",\n \"extra%d\": %d", i, i);
+    }
+    snprintf(text + n, sizeof text - n, "}\n");
+    assert_int_equal(parse_all_errors(text, errors, DRAPE_SCENE_MAX_ERRORS, &count), DRAPE_SCENE_ERROR_SCENE);
+    assert_int_equal(count, 30);
+    assert_int_equal(errors[0].line, 2);
+    assert_int_equal(errors[DRAPE_SCENE_MAX_ERRORS - 1].line, DRAPE_SCENE_MAX_ERRORS + 1);
+    snprintf(path, sizeof path, "%s/tests/thirty_errors_%ld.json", build_dir(), (long)getpid());
+    f = fopen(path, "wb");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+    assert_int_equal(run_tool(path, err, sizeof err), 3);
+    assert_int_equal(count_lines(err), DRAPE_SCENE_MAX_ERRORS + 1);
+    assert_non_null(strstr(err, ": 10 more errors not shown"));
+    remove(path);
+    /* Two syntax errors: the reader stops at the first. */
+    assert_int_equal(parse_all_errors("{\"format\": ,\n \"surface\": ]}", errors, DRAPE_SCENE_MAX_ERRORS, &count),
+                     DRAPE_SCENE_ERROR_SYNTAX);
+    assert_int_equal(count, 1);
+    assert_int_equal(errors[0].line, 1);
+}
+
 static void test_bad_fixtures_give_documented_exit_and_one_line(void** state) {
     size_t length;
     char* manifest = read_text(BAD_DIR "/MANIFEST", &length);
@@ -556,6 +677,9 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bad_fixtures_give_documented_exit_and_one_line),
         cmocka_unit_test(test_error_message_has_the_documented_form),
+        cmocka_unit_test(test_three_mistakes_give_three_located_lines),
+        cmocka_unit_test(test_a_mistake_is_reported_once_not_again_by_what_depends_on_it),
+        cmocka_unit_test(test_errors_stop_at_the_limit_and_syntax_at_the_first),
         cmocka_unit_test(test_syntax_errors_are_not_scene_errors),
         cmocka_unit_test(test_every_sample_scene_parses_with_the_papers_run),
         cmocka_unit_test(test_flag_scene_is_the_papers_flag),

@@ -1,6 +1,10 @@
 /* drape scene loader: validates a drape-scene/1 text (SCENE.md) into core defs and constraint
- * items kept in the caller's workspace, then builds the world through the public API. The first
- * problem found is reported, with the key path and the line and column of the value at fault. */
+ * items kept in the caller's workspace, then builds the world through the public API. A scene
+ * error does not stop the reading: each read_* function records what is wrong (key path, line
+ * and column of the value at fault) and returns whether its output is usable, and checks that
+ * depend on an unusable value (node indices on a bad resolution, the spacing on a bad size) are
+ * left out, so that one mistake gives one message. Only a JSON syntax error (no tree to read)
+ * and a full workspace stop at once. */
 #include "drape/drape_scene.h"
 #include "drape/drape_json.h"
 
@@ -46,7 +50,11 @@ typedef struct loader {
     int32_t m;
     int32_t n;
     drape_scene* scene;
-    drape_scene_error* error;
+    drape_scene_error* errors; /* errors[0..error_capacity) receive the first problems found */
+    int32_t error_capacity;
+    int32_t error_count;       /* problems found, including those past error_capacity */
+    drape_scene_result fatal;  /* set by a problem that stops the reading (not a scene error) */
+    int32_t grid_known;        /* surface.resolution is valid (or absent), so m and n are */
     char path[128];
     size_t path_length;
 } loader;
@@ -92,21 +100,29 @@ static void pop(loader* L, size_t mark) {
     L->path[mark] = '\0';
 }
 
+/* Records a problem at the current key path and returns result; reading goes on unless result
+ * is something other than a scene error. */
 static drape_scene_result fail_at(loader* L, drape_scene_result result, int32_t line, int32_t column,
                                   const char* format, ...) {
-    if (L->error != NULL) {
+    if (result != DRAPE_SCENE_ERROR_SCENE && L->fatal == DRAPE_SCENE_OK) {
+        L->fatal = result;
+    }
+    if (L->error_count < L->error_capacity) {
+        drape_scene_error* error = &L->errors[L->error_count];
         va_list args;
-        L->error->result = result;
-        L->error->line = line;
-        L->error->column = column;
-        memcpy(L->error->path, L->path, L->path_length + 1);
+        memset(error, 0, sizeof *error);
+        error->result = result;
+        error->line = line;
+        error->column = column;
+        memcpy(error->path, L->path, L->path_length + 1);
         if (L->path_length == 0) {
-            snprintf(L->error->path, sizeof L->error->path, "(root)");
+            snprintf(error->path, sizeof error->path, "(root)");
         }
         va_start(args, format);
-        vsnprintf(L->error->message, sizeof L->error->message, format, args);
+        vsnprintf(error->message, sizeof error->message, format, args);
         va_end(args);
     }
+    L->error_count++;
     return result;
 }
 
@@ -199,7 +215,9 @@ static int32_t edit_distance(const char* a, size_t na, const char* b, size_t nb)
     return rows[na % 3][nb];
 }
 
-/* Finds the values of an object's known keys: values[i] is the token of names[i]'s value or -1. */
+/* Finds the values of an object's known keys: values[i] is the token of names[i]'s value or -1.
+ * Unknown and repeated keys are recorded and skipped (the first value of a key counts); the
+ * result is an error only when the value is not an object. */
 static drape_scene_result scan_object(loader* L, int32_t index, const char* const* names, int32_t name_count,
                                       int32_t* values) {
     const drape_json_token* object = &L->tokens[index];
@@ -224,7 +242,6 @@ static drape_scene_result scan_object(loader* L, int32_t index, const char* cons
             char name[72];
             size_t length = 0;
             size_t mark;
-            drape_scene_result result;
             drape_json_string_decode(L->text, &L->tokens[key], name, sizeof name, &length);
             if (length >= sizeof name) {
                 /* Too long to show whole: keep 60 bytes, cut at a character boundary. */
@@ -246,14 +263,15 @@ static drape_scene_result scan_object(loader* L, int32_t index, const char* cons
                         best = i;
                     }
                 }
-                result = FAIL(L, key, "unknown key \"%s\" (did you mean \"%s\"?)", name, names[best]);
+                FAIL(L, key, "unknown key \"%s\" (did you mean \"%s\"?)", name, names[best]);
             } else {
                 const drape_json_token* first = &L->tokens[values[found] - 1];
-                result = FAIL(L, key, "duplicate key \"%s\" (first given at line %ld, column %ld)", name,
-                              (long)first->line, (long)first->column);
+                FAIL(L, key, "duplicate key \"%s\" (first given at line %ld, column %ld)", name, (long)first->line,
+                     (long)first->column);
             }
             pop(L, mark);
-            return result;
+            key = L->tokens[value].next;
+            continue;
         }
         values[found] = value;
         key = L->tokens[value].next;
@@ -335,6 +353,7 @@ static drape_scene_result read_reals(loader* L, int32_t index, int32_t count, in
         {"", "a number >= 0", "an array of 2 numbers >= 0", "an array of 3 numbers >= 0"}};
     int32_t i;
     int32_t element = index + 1;
+    drape_scene_result status = DRAPE_SCENE_OK;
     if (L->tokens[index].type != DRAPE_JSON_ARRAY || L->tokens[index].count != count) {
         return fail_expected(L, index, expectations[sign][count]);
     }
@@ -343,11 +362,11 @@ static drape_scene_result read_reals(loader* L, int32_t index, int32_t count, in
         drape_scene_result result = read_real(L, element, sign, &out[i]);
         pop(L, mark);
         if (result != DRAPE_SCENE_OK) {
-            return result;
+            status = result;
         }
         element = L->tokens[element].next;
     }
-    return DRAPE_SCENE_OK;
+    return status;
 }
 
 /* A material tensor: one number for all entries, or [11, 12, 22]. */
@@ -382,14 +401,20 @@ static drape_scene_result read_choice(loader* L, int32_t index, const char* cons
     return fail_expected(L, index, expected);
 }
 
-/* Runs read with the key pushed on the path, if the key was given. */
-#define WITH_KEY(L, key, value_index, call)                    \
+/* Runs call with the key pushed on the path, if the key was given; a failure goes into status
+ * and the caller reads on, except after a problem that stops the reading. */
+#define WITH_KEY(L, status, key, value_index, call)            \
     do {                                                       \
         if ((value_index) >= 0) {                              \
             size_t mark_ = push_key((L), (key));               \
             drape_scene_result result_ = (call);               \
             pop((L), mark_);                                   \
-            if (result_ != DRAPE_SCENE_OK) return result_;     \
+            if (result_ != DRAPE_SCENE_OK) {                   \
+                (status) = result_;                            \
+                if ((L)->fatal != DRAPE_SCENE_OK) {            \
+                    return (L)->fatal;                         \
+                }                                              \
+            }                                                  \
         }                                                      \
     } while (0)
 
@@ -398,16 +423,16 @@ static drape_scene_result read_choice(loader* L, int32_t index, const char* cons
 static drape_scene_result read_material(loader* L, int32_t index, drape_material* material) {
     static const char* const names[] = {"density", "damping", "metric", "curvature", "coupling"};
     int32_t v[5];
-    drape_scene_result result = scan_object(L, index, names, 5, v);
-    if (result != DRAPE_SCENE_OK) {
-        return result;
+    drape_scene_result status = scan_object(L, index, names, 5, v);
+    if (status != DRAPE_SCENE_OK) {
+        return status;
     }
-    WITH_KEY(L, "density", v[0], read_real(L, v[0], POSITIVE, &material->density));
-    WITH_KEY(L, "damping", v[1], read_real(L, v[1], NON_NEGATIVE, &material->damping));
-    WITH_KEY(L, "metric", v[2], read_tensor(L, v[2], NON_NEGATIVE, material->metric));
-    WITH_KEY(L, "curvature", v[3], read_tensor(L, v[3], NON_NEGATIVE, material->curvature));
-    WITH_KEY(L, "coupling", v[4], read_tensor(L, v[4], ANY_SIGN, material->coupling));
-    return DRAPE_SCENE_OK;
+    WITH_KEY(L, status, "density", v[0], read_real(L, v[0], POSITIVE, &material->density));
+    WITH_KEY(L, status, "damping", v[1], read_real(L, v[1], NON_NEGATIVE, &material->damping));
+    WITH_KEY(L, status, "metric", v[2], read_tensor(L, v[2], NON_NEGATIVE, material->metric));
+    WITH_KEY(L, status, "curvature", v[3], read_tensor(L, v[3], NON_NEGATIVE, material->curvature));
+    WITH_KEY(L, status, "coupling", v[4], read_tensor(L, v[4], ANY_SIGN, material->coupling));
+    return status;
 }
 
 static double dot3(const drape_real* a, const drape_real* b) {
@@ -417,6 +442,7 @@ static double dot3(const drape_real* a, const drape_real* b) {
 static drape_scene_result read_resolution(loader* L, int32_t index, int32_t resolution[2]) {
     int32_t i;
     int32_t element = index + 1;
+    drape_scene_result status = DRAPE_SCENE_OK;
     if (L->tokens[index].type != DRAPE_JSON_ARRAY || L->tokens[index].count != 2) {
         return fail_expected(L, index, "an array of 2 integers [m, n]");
     }
@@ -425,9 +451,12 @@ static drape_scene_result read_resolution(loader* L, int32_t index, int32_t reso
         drape_scene_result result = read_int32(L, element, 3, MAX_SIDE, " (this build's limit)", &resolution[i]);
         pop(L, mark);
         if (result != DRAPE_SCENE_OK) {
-            return result;
+            status = result;
         }
         element = L->tokens[element].next;
+    }
+    if (status != DRAPE_SCENE_OK) {
+        return status;
     }
     if ((int64_t)resolution[0] * resolution[1] > MAX_RECORDS) {
         return FAIL(L, index, "the grid has %lld nodes, more than this build's limit of %ld",
@@ -443,30 +472,33 @@ static drape_scene_result read_surface(loader* L, int32_t index) {
     int32_t v[7];
     int32_t shape = 0;
     int32_t a;
-    drape_scene_result result = scan_object(L, index, names, 7, v);
-    if (result != DRAPE_SCENE_OK) {
-        return result;
+    drape_scene_result size_ok = DRAPE_SCENE_OK;
+    drape_scene_result resolution_ok = DRAPE_SCENE_OK;
+    drape_scene_result axes_ok = DRAPE_SCENE_OK;
+    drape_scene_result result;
+    drape_scene_result status = scan_object(L, index, names, 7, v);
+    if (status != DRAPE_SCENE_OK) {
+        L->grid_known = 0;
+        return status;
     }
-    WITH_KEY(L, "shape", v[0], read_choice(L, v[0], shapes, 1, "\"rectangle\" (the only shape of drape-scene/1)", &shape));
-    WITH_KEY(L, "size", v[1], read_reals(L, v[1], 2, POSITIVE, def->size));
-    WITH_KEY(L, "resolution", v[2], read_resolution(L, v[2], def->resolution));
-    WITH_KEY(L, "origin", v[3], read_reals(L, v[3], 3, ANY_SIGN, def->origin));
-    WITH_KEY(L, "axis1", v[4], read_reals(L, v[4], 3, ANY_SIGN, def->axis1));
-    WITH_KEY(L, "axis2", v[5], read_reals(L, v[5], 3, ANY_SIGN, def->axis2));
-    if (v[6] >= 0) {
-        size_t mark = push_key(L, "material");
-        result = read_material(L, v[6], &def->material);
-        pop(L, mark);
-        if (result != DRAPE_SCENE_OK) {
-            return result;
-        }
-    }
+    WITH_KEY(L, status, "shape", v[0], read_choice(L, v[0], shapes, 1, "\"rectangle\" (the only shape of drape-scene/1)", &shape));
+    WITH_KEY(L, size_ok, "size", v[1], read_reals(L, v[1], 2, POSITIVE, def->size));
+    WITH_KEY(L, resolution_ok, "resolution", v[2], read_resolution(L, v[2], def->resolution));
+    WITH_KEY(L, status, "origin", v[3], read_reals(L, v[3], 3, ANY_SIGN, def->origin));
+    WITH_KEY(L, axes_ok, "axis1", v[4], read_reals(L, v[4], 3, ANY_SIGN, def->axis1));
+    WITH_KEY(L, axes_ok, "axis2", v[5], read_reals(L, v[5], 3, ANY_SIGN, def->axis2));
+    WITH_KEY(L, status, "material", v[6], read_material(L, v[6], &def->material));
     if (v[2] >= 0) {
         L->scene->resolution_line = L->tokens[v[2]].line;
         L->scene->resolution_column = L->tokens[v[2]].column;
     }
     L->m = def->resolution[0];
     L->n = def->resolution[1];
+    L->grid_known = resolution_ok == DRAPE_SCENE_OK;
+    if (size_ok != DRAPE_SCENE_OK || resolution_ok != DRAPE_SCENE_OK || axes_ok != DRAPE_SCENE_OK) {
+        /* The spacing and the axes' checks would only repeat the problem already reported. */
+        return size_ok != DRAPE_SCENE_OK ? size_ok : (resolution_ok != DRAPE_SCENE_OK ? resolution_ok : axes_ok);
+    }
     for (a = 0; a < 2; a++) {
         double spacing = (double)def->size[a] / (double)(def->resolution[a] - 1);
         if (!(spacing >= 1e-6 && spacing <= 1e6)) {
@@ -475,7 +507,8 @@ static drape_scene_result read_surface(loader* L, int32_t index) {
             result = FAIL(L, at, "the grid spacing size[%ld] / (resolution[%ld] - 1) must lie between 1e-6 and 1e6",
                           (long)a, (long)a);
             pop(L, mark);
-            return result;
+            status = result;
+            break;
         }
     }
     {
@@ -502,10 +535,10 @@ static drape_scene_result read_surface(loader* L, int32_t index) {
             size_t mark = push_key(L, which);
             result = FAIL(L, at, "%s", why);
             pop(L, mark);
-            return result;
+            status = result;
         }
     }
-    return DRAPE_SCENE_OK;
+    return status;
 }
 
 static drape_scene_result read_fluid(loader* L, int32_t index) {
@@ -514,29 +547,29 @@ static drape_scene_result read_fluid(loader* L, int32_t index) {
     drape_real viscosity = 0;
     drape_real velocity[3] = {0, 0, 0};
     int32_t v[2];
-    drape_scene_result result = scan_object(L, index, names, 2, v);
-    if (result != DRAPE_SCENE_OK) {
-        return result;
+    drape_scene_result status = scan_object(L, index, names, 2, v);
+    if (status != DRAPE_SCENE_OK) {
+        return status;
     }
-    WITH_KEY(L, "viscosity", v[0], read_real(L, v[0], NON_NEGATIVE, &viscosity));
-    WITH_KEY(L, "velocity", v[1], read_reals(L, v[1], 3, ANY_SIGN, velocity));
-    if (viscosity > 0) {
+    WITH_KEY(L, status, "viscosity", v[0], read_real(L, v[0], NON_NEGATIVE, &viscosity));
+    WITH_KEY(L, status, "velocity", v[1], read_reals(L, v[1], 3, ANY_SIGN, velocity));
+    if (status == DRAPE_SCENE_OK && viscosity > 0) {
         def->fluid_viscosity = viscosity;
         memcpy(def->fluid_velocity, velocity, sizeof velocity);
     }
-    return DRAPE_SCENE_OK;
+    return status;
 }
 
 static drape_scene_result read_environment(loader* L, int32_t index) {
     static const char* const names[] = {"gravity", "fluid"};
     int32_t v[2];
-    drape_scene_result result = scan_object(L, index, names, 2, v);
-    if (result != DRAPE_SCENE_OK) {
-        return result;
+    drape_scene_result status = scan_object(L, index, names, 2, v);
+    if (status != DRAPE_SCENE_OK) {
+        return status;
     }
-    WITH_KEY(L, "gravity", v[0], read_reals(L, v[0], 3, ANY_SIGN, L->scene->world_def.gravity));
-    WITH_KEY(L, "fluid", v[1], read_fluid(L, v[1]));
-    return DRAPE_SCENE_OK;
+    WITH_KEY(L, status, "gravity", v[0], read_reals(L, v[0], 3, ANY_SIGN, L->scene->world_def.gravity));
+    WITH_KEY(L, status, "fluid", v[1], read_fluid(L, v[1]));
+    return status;
 }
 
 static drape_scene_result add_item(loader* L, int32_t at, const item* it) {
@@ -587,14 +620,18 @@ static drape_scene_result read_node_set(loader* L, int32_t index, item* it) {
         it->set = SET_NODE;
         mark = push_index(L, 0);
         snprintf(hint, sizeof hint, " (k of a grid of m = %ld nodes)", (long)L->m);
-        result = read_int32(L, index + 1, 0, L->m - 1, hint, &it->k);
+        result = read_int32(L, index + 1, 0, L->grid_known ? L->m - 1 : MAX_SIDE - 1, L->grid_known ? hint : "",
+                            &it->k);
         pop(L, mark);
-        if (result != DRAPE_SCENE_OK) {
-            return result;
-        }
         mark = push_index(L, 1);
         snprintf(hint, sizeof hint, " (l of a grid of n = %ld nodes)", (long)L->n);
-        result = read_int32(L, index + 2, 0, L->n - 1, hint, &it->l);
+        {
+            drape_scene_result second = read_int32(L, index + 2, 0, L->grid_known ? L->n - 1 : MAX_SIDE - 1,
+                                                   L->grid_known ? hint : "", &it->l);
+            if (second != DRAPE_SCENE_OK) {
+                result = second;
+            }
+        }
         pop(L, mark);
         return result;
     }
@@ -611,13 +648,15 @@ static drape_scene_result read_node_set(loader* L, int32_t index, item* it) {
         if (v[0] >= 0) {
             it->set = SET_ROW;
             snprintf(hint, sizeof hint, " (l of a grid of n = %ld nodes)", (long)L->n);
-            WITH_KEY(L, "row", v[0], read_int32(L, v[0], 0, L->n - 1, hint, &it->l));
+            WITH_KEY(L, result, "row", v[0],
+                     read_int32(L, v[0], 0, L->grid_known ? L->n - 1 : MAX_SIDE - 1, L->grid_known ? hint : "", &it->l));
         } else {
             it->set = SET_COLUMN;
             snprintf(hint, sizeof hint, " (k of a grid of m = %ld nodes)", (long)L->m);
-            WITH_KEY(L, "column", v[1], read_int32(L, v[1], 0, L->m - 1, hint, &it->k));
+            WITH_KEY(L, result, "column", v[1],
+                     read_int32(L, v[1], 0, L->grid_known ? L->m - 1 : MAX_SIDE - 1, L->grid_known ? hint : "", &it->k));
         }
-        return DRAPE_SCENE_OK;
+        return result;
     }
     return fail_expected(L, index, expected);
 }
@@ -625,6 +664,7 @@ static drape_scene_result read_node_set(loader* L, int32_t index, item* it) {
 static drape_scene_result read_nodes(loader* L, int32_t index, const item* prototype) {
     int32_t i;
     int32_t element = index + 1;
+    drape_scene_result status = DRAPE_SCENE_OK;
     if (L->tokens[index].type != DRAPE_JSON_ARRAY) {
         return fail_expected(L, index, "a list of nodes");
     }
@@ -640,27 +680,35 @@ static drape_scene_result read_nodes(loader* L, int32_t index, const item* proto
         }
         pop(L, mark);
         if (result != DRAPE_SCENE_OK) {
-            return result;
+            status = result;
+            if (L->fatal != DRAPE_SCENE_OK) {
+                return L->fatal;
+            }
         }
         element = L->tokens[element].next;
     }
-    return DRAPE_SCENE_OK;
+    return status;
 }
 
 static drape_scene_result read_interval(loader* L, int32_t from_index, int32_t until_index, item* it) {
+    drape_scene_result from_ok = DRAPE_SCENE_OK;
     it->from = 0;
     it->until = DRAPE_FOREVER;
-    WITH_KEY(L, "from", from_index, read_integer(L, from_index, 0, NO_LIMIT, "", &it->from));
+    WITH_KEY(L, from_ok, "from", from_index, read_integer(L, from_index, 0, NO_LIMIT, "", &it->from));
     if (until_index >= 0 && L->tokens[until_index].type != DRAPE_JSON_NULL) {
         char expected[64];
         size_t mark = push_key(L, "until");
         drape_scene_result result;
-        snprintf(expected, sizeof expected, "an integer > from (%lld) or null", (long long)it->from);
+        if (from_ok == DRAPE_SCENE_OK) {
+            snprintf(expected, sizeof expected, "an integer > from (%lld) or null", (long long)it->from);
+        } else {
+            snprintf(expected, sizeof expected, "an integer >= 0 or null");
+        }
         if (L->tokens[until_index].type != DRAPE_JSON_NUMBER) {
             result = fail_expected(L, until_index, expected);
         } else {
             result = read_integer(L, until_index, 0, NO_LIMIT, "", &it->until);
-            if (result == DRAPE_SCENE_OK && it->until <= it->from) {
+            if (result == DRAPE_SCENE_OK && from_ok == DRAPE_SCENE_OK && it->until <= it->from) {
                 result = fail_expected(L, until_index, expected);
             }
         }
@@ -669,7 +717,7 @@ static drape_scene_result read_interval(loader* L, int32_t from_index, int32_t u
             return result;
         }
     }
-    return DRAPE_SCENE_OK;
+    return from_ok;
 }
 
 static drape_scene_result read_constraint(loader* L, int32_t index, int32_t kind) {
@@ -681,9 +729,12 @@ static drape_scene_result read_constraint(loader* L, int32_t index, int32_t kind
     int32_t until;
     int32_t vector;
     item prototype;
-    drape_scene_result result = scan_object(L, index, kind == ITEM_PIN ? pin_names : force_names, 4, v);
-    if (result != DRAPE_SCENE_OK) {
-        return result;
+    drape_scene_result vector_ok = DRAPE_SCENE_OK;
+    drape_scene_result nodes_ok = DRAPE_SCENE_OK;
+    drape_scene_result status = scan_object(L, index, kind == ITEM_PIN ? pin_names : force_names, 4, v);
+    drape_scene_result result;
+    if (status != DRAPE_SCENE_OK) {
+        return status;
     }
     memset(&prototype, 0, sizeof prototype);
     prototype.kind = kind;
@@ -692,35 +743,37 @@ static drape_scene_result read_constraint(loader* L, int32_t index, int32_t kind
     until = kind == ITEM_PIN ? v[2] : v[3];
     vector = kind == ITEM_PIN ? v[3] : v[1];
     if (nodes < 0) {
-        return fail_missing(L, index, "nodes", " (the nodes it acts on)");
+        status = fail_missing(L, index, "nodes", " (the nodes it acts on)");
     }
     if (kind == ITEM_FORCE && vector < 0) {
-        return fail_missing(L, index, "force", " (the force [x, y, z] on each node)");
+        status = fail_missing(L, index, "force", " (the force [x, y, z] on each node)");
     }
     result = read_interval(L, from, until, &prototype);
     if (result != DRAPE_SCENE_OK) {
-        return result;
+        status = result;
     }
     if (vector >= 0) {
         prototype.has_target = kind == ITEM_PIN;
-        WITH_KEY(L, kind == ITEM_PIN ? "target" : "force", vector, read_reals(L, vector, 3, ANY_SIGN, prototype.vector));
+        WITH_KEY(L, vector_ok, kind == ITEM_PIN ? "target" : "force", vector,
+                 read_reals(L, vector, 3, ANY_SIGN, prototype.vector));
     }
     {
         int32_t first = L->item_count;
-        WITH_KEY(L, "nodes", nodes, read_nodes(L, nodes, &prototype));
-        if (prototype.has_target && (L->item_count - first != 1 || L->items[first].set != SET_NODE)) {
+        WITH_KEY(L, nodes_ok, "nodes", nodes, read_nodes(L, nodes, &prototype));
+        if (nodes >= 0 && nodes_ok == DRAPE_SCENE_OK && prototype.has_target &&
+            (L->item_count - first != 1 || L->items[first].set != SET_NODE)) {
             size_t mark = push_key(L, "target");
-            result = FAIL(L, vector, "a target needs exactly one node, but \"nodes\" names more");
+            status = FAIL(L, vector, "a target needs exactly one node, but \"nodes\" names more");
             pop(L, mark);
-            return result;
         }
     }
-    return DRAPE_SCENE_OK;
+    return status != DRAPE_SCENE_OK ? status : (vector_ok != DRAPE_SCENE_OK ? vector_ok : nodes_ok);
 }
 
 static drape_scene_result read_constraints(loader* L, int32_t index, int32_t kind) {
     int32_t i;
     int32_t element = index + 1;
+    drape_scene_result status = DRAPE_SCENE_OK;
     if (L->tokens[index].type != DRAPE_JSON_ARRAY) {
         return fail_expected(L, index, kind == ITEM_PIN ? "a list of pins" : "a list of forces");
     }
@@ -729,11 +782,14 @@ static drape_scene_result read_constraints(loader* L, int32_t index, int32_t kin
         drape_scene_result result = read_constraint(L, element, kind);
         pop(L, mark);
         if (result != DRAPE_SCENE_OK) {
-            return result;
+            status = result;
+            if (L->fatal != DRAPE_SCENE_OK) {
+                return L->fatal;
+            }
         }
         element = L->tokens[element].next;
     }
-    return DRAPE_SCENE_OK;
+    return status;
 }
 
 static drape_scene_result read_substeps(loader* L, int32_t index, int32_t* substeps) {
@@ -774,28 +830,30 @@ static drape_scene_result read_simulation(loader* L, int32_t index) {
     drape_surface_def* def = &L->scene->surface_def;
     int32_t v[10];
     int32_t boundary = 0;
-    drape_scene_result result = scan_object(L, index, names, 10, v);
-    if (result != DRAPE_SCENE_OK) {
-        return result;
+    drape_scene_result boundary_ok = DRAPE_SCENE_OK;
+    drape_scene_result status = scan_object(L, index, names, 10, v);
+    if (status != DRAPE_SCENE_OK) {
+        return status;
     }
-    WITH_KEY(L, "integrator", v[0], read_integrator(L, v[0], &def->integrator));
-    WITH_KEY(L, "time_step", v[1], read_real(L, v[1], POSITIVE, &L->scene->time_step));
+    WITH_KEY(L, status, "integrator", v[0], read_integrator(L, v[0], &def->integrator));
+    WITH_KEY(L, status, "time_step", v[1], read_real(L, v[1], POSITIVE, &L->scene->time_step));
     if (v[1] >= 0) {
         L->scene->time_step_line = L->tokens[v[1]].line;
         L->scene->time_step_column = L->tokens[v[1]].column;
     }
-    WITH_KEY(L, "iterations", v[2], read_integer(L, v[2], 0, NO_LIMIT, "", &L->scene->iterations));
-    WITH_KEY(L, "frame_every", v[3], read_integer(L, v[3], 1, NO_LIMIT, "", &L->scene->frame_every));
-    WITH_KEY(L, "substeps", v[4], read_substeps(L, v[4], &def->substeps));
+    WITH_KEY(L, status, "iterations", v[2], read_integer(L, v[2], 0, NO_LIMIT, "", &L->scene->iterations));
+    WITH_KEY(L, status, "frame_every", v[3], read_integer(L, v[3], 1, NO_LIMIT, "", &L->scene->frame_every));
+    WITH_KEY(L, status, "substeps", v[4], read_substeps(L, v[4], &def->substeps));
     if (v[5] >= 0) {
-        WITH_KEY(L, "boundary", v[5], read_choice(L, v[5], boundaries, 2, "\"inward\" or \"zeroed\"", &boundary));
+        WITH_KEY(L, boundary_ok, "boundary", v[5],
+                 read_choice(L, v[5], boundaries, 2, "\"inward\" or \"zeroed\"", &boundary));
         def->boundary = boundary == 0 ? DRAPE_BOUNDARY_INWARD : DRAPE_BOUNDARY_ZEROED;
     }
-    WITH_KEY(L, "pins", v[6], read_constraints(L, v[6], ITEM_PIN));
-    WITH_KEY(L, "forces", v[7], read_constraints(L, v[7], ITEM_FORCE));
-    WITH_KEY(L, "solver_tolerance", v[8], read_tolerance(L, v[8], &def->solver_tolerance));
-    WITH_KEY(L, "solver_iterations", v[9], read_int32(L, v[9], 1, 100000, "", &def->solver_iterations));
-    return DRAPE_SCENE_OK;
+    WITH_KEY(L, status, "pins", v[6], read_constraints(L, v[6], ITEM_PIN));
+    WITH_KEY(L, status, "forces", v[7], read_constraints(L, v[7], ITEM_FORCE));
+    WITH_KEY(L, status, "solver_tolerance", v[8], read_tolerance(L, v[8], &def->solver_tolerance));
+    WITH_KEY(L, status, "solver_iterations", v[9], read_int32(L, v[9], 1, 100000, "", &def->solver_iterations));
+    return status != DRAPE_SCENE_OK ? status : boundary_ok;
 }
 
 static drape_scene_result read_root(loader* L) {
@@ -803,23 +861,24 @@ static drape_scene_result read_root(loader* L) {
     static const char* const formats[] = {DRAPE_SCENE_FORMAT};
     int32_t v[5];
     int32_t format = 0;
-    drape_scene_result result = scan_object(L, 0, names, 5, v);
-    if (result != DRAPE_SCENE_OK) {
-        return result;
+    drape_scene_result status = scan_object(L, 0, names, 5, v);
+    if (status != DRAPE_SCENE_OK) {
+        return status;
     }
     if (v[0] < 0) {
-        return fail_missing(L, 0, "format", " (expected \"format\": \"" DRAPE_SCENE_FORMAT "\")");
+        status = fail_missing(L, 0, "format", " (expected \"format\": \"" DRAPE_SCENE_FORMAT "\")");
     }
-    WITH_KEY(L, "format", v[0], read_choice(L, v[0], formats, 1, "\"" DRAPE_SCENE_FORMAT "\"", &format));
+    WITH_KEY(L, status, "format", v[0], read_choice(L, v[0], formats, 1, "\"" DRAPE_SCENE_FORMAT "\"", &format));
     if (v[1] >= 0 && L->tokens[v[1]].type != DRAPE_JSON_STRING) {
-        WITH_KEY(L, "description", v[1], fail_expected(L, v[1], "a string"));
+        WITH_KEY(L, status, "description", v[1], fail_expected(L, v[1], "a string"));
     }
     L->m = L->scene->surface_def.resolution[0];
     L->n = L->scene->surface_def.resolution[1];
-    WITH_KEY(L, "surface", v[2], read_surface(L, v[2]));
-    WITH_KEY(L, "environment", v[3], read_environment(L, v[3]));
-    WITH_KEY(L, "simulation", v[4], read_simulation(L, v[4]));
-    return DRAPE_SCENE_OK;
+    L->grid_known = 1;
+    WITH_KEY(L, status, "surface", v[2], read_surface(L, v[2]));
+    WITH_KEY(L, status, "environment", v[3], read_environment(L, v[3]));
+    WITH_KEY(L, status, "simulation", v[4], read_simulation(L, v[4]));
+    return status;
 }
 
 /* ---- public functions ---- */
@@ -863,43 +922,67 @@ drape_scene_result drape_scene_workspace_size(const char* text, size_t length, s
     return DRAPE_SCENE_OK;
 }
 
-drape_scene_result drape_scene_parse(const char* text, size_t length, void* workspace, size_t workspace_bytes,
-                                     drape_scene* scene, drape_scene_error* error) {
+/* Sorts the recorded errors by line and column (stable: the loader's order breaks ties). */
+static void sort_errors(drape_scene_error* errors, int32_t count) {
+    int32_t i;
+    for (i = 1; i < count; i++) {
+        drape_scene_error moving = errors[i];
+        int32_t j = i;
+        while (j > 0 && (errors[j - 1].line > moving.line ||
+                         (errors[j - 1].line == moving.line && errors[j - 1].column > moving.column))) {
+            errors[j] = errors[j - 1];
+            j--;
+        }
+        errors[j] = moving;
+    }
+}
+
+/* Both public parse functions: errors[0..capacity) receive the problems, *found counts them. */
+static drape_scene_result parse_scene(const char* text, size_t length, void* workspace, size_t workspace_bytes,
+                                      drape_scene* scene, drape_scene_error* errors, int32_t capacity,
+                                      int32_t* found) {
     loader L;
     drape_json_error json;
     drape_json_token* tokens = (drape_json_token*)workspace;
-    size_t capacity = workspace_bytes / bytes_per_token();
+    size_t token_capacity = workspace_bytes / bytes_per_token();
     size_t count = 0;
     drape_json_result parsed;
     drape_scene_result result;
-    clear_error(error);
+    drape_scene_error* first = capacity > 0 ? errors : NULL;
+    int32_t i;
+    for (i = 0; i < capacity; i++) {
+        clear_error(&errors[i]);
+    }
+    *found = 1; /* every early return below reports one problem */
     if ((text == NULL && length > 0) || scene == NULL || (workspace == NULL && workspace_bytes > 0)) {
-        return argument_failure(error, "text, workspace or scene is NULL");
+        return argument_failure(first, "text, workspace or scene is NULL");
     }
     if ((uintptr_t)workspace % DRAPE_SCENE_WORKSPACE_ALIGNMENT != 0) {
-        return argument_failure(error, "the workspace is not aligned to DRAPE_SCENE_WORKSPACE_ALIGNMENT");
+        return argument_failure(first, "the workspace is not aligned to DRAPE_SCENE_WORKSPACE_ALIGNMENT");
     }
     memset(scene, 0, sizeof *scene);
-    parsed = drape_json_parse(text, length, DRAPE_SCENE_MAX_DEPTH, workspace != NULL ? tokens : NULL, capacity,
+    parsed = drape_json_parse(text, length, DRAPE_SCENE_MAX_DEPTH, workspace != NULL ? tokens : NULL, token_capacity,
                               &count, &json);
     if (parsed == DRAPE_JSON_ERROR_TOO_MANY_TOKENS || (parsed == DRAPE_JSON_OK && workspace == NULL)) {
-        if (error != NULL) {
-            error->result = DRAPE_SCENE_ERROR_BUFFER_TOO_SMALL;
-            snprintf(error->message, sizeof error->message, "the workspace needs %lu bytes, it has %lu",
+        if (first != NULL) {
+            first->result = DRAPE_SCENE_ERROR_BUFFER_TOO_SMALL;
+            snprintf(first->message, sizeof first->message, "the workspace needs %lu bytes, it has %lu",
                      (unsigned long)(count * bytes_per_token()), (unsigned long)workspace_bytes);
         }
         return DRAPE_SCENE_ERROR_BUFFER_TOO_SMALL;
     }
     if (parsed != DRAPE_JSON_OK) {
-        return json_failure(error, &json);
+        return json_failure(first, &json);
     }
+    *found = 0;
     memset(&L, 0, sizeof L);
     L.text = text;
     L.tokens = tokens;
     L.items = (item*)(void*)(tokens + count);
     L.item_capacity = (int32_t)count;
     L.scene = scene;
-    L.error = error;
+    L.errors = errors;
+    L.error_capacity = capacity;
     scene->world_def = drape_default_world_def();
     scene->surface_def = drape_default_surface_def();
     scene->time_step = (drape_real)0.001;
@@ -910,8 +993,12 @@ drape_scene_result drape_scene_parse(const char* text, size_t length, void* work
     scene->time_step_line = 1;
     scene->time_step_column = 1;
     result = read_root(&L);
+    *found = L.error_count;
+    if (L.error_count > 0) {
+        return L.fatal != DRAPE_SCENE_OK ? L.fatal : DRAPE_SCENE_ERROR_SCENE;
+    }
     if (result != DRAPE_SCENE_OK) {
-        return result;
+        return result; /* not reached: every failure records an error */
     }
     scene->world_def.surface_capacity = 1;
     scene->world_def.node_capacity = (uint32_t)(L.m * L.n);
@@ -921,6 +1008,31 @@ drape_scene_result drape_scene_parse(const char* text, size_t length, void* work
     scene->internal_items = L.items;
     scene->internal_item_count = L.item_count;
     return DRAPE_SCENE_OK;
+}
+
+drape_scene_result drape_scene_parse(const char* text, size_t length, void* workspace, size_t workspace_bytes,
+                                     drape_scene* scene, drape_scene_error* error) {
+    int32_t found = 0;
+    return parse_scene(text, length, workspace, workspace_bytes, scene, error, error != NULL ? 1 : 0, &found);
+}
+
+drape_scene_result drape_scene_parse_all_errors(const char* text, size_t length, void* workspace,
+                                                size_t workspace_bytes, drape_scene* scene,
+                                                drape_scene_error* errors, int32_t capacity, int32_t* error_count) {
+    int32_t found = 0;
+    drape_scene_result result;
+    if (errors == NULL || capacity < 0) {
+        capacity = 0;
+    }
+    result = parse_scene(text, length, workspace, workspace_bytes, scene, errors, capacity, &found);
+    if (result == DRAPE_SCENE_OK) {
+        found = 0;
+    }
+    sort_errors(errors, found < capacity ? found : capacity);
+    if (error_count != NULL) {
+        *error_count = found;
+    }
+    return result;
 }
 
 static drape_scene_result build_failure(const drape_scene* scene, drape_scene_error* error, drape_scene_result result,

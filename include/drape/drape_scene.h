@@ -1,4 +1,4 @@
-/* drape: the scene loader for drape-scene/1 files (adapters/json/SCENE.md documents every key).
+/* drape: the scene loader for drape-scene/1 files (docs/scenes.md documents every key).
  * It allocates nothing: a size query tells the workspace the caller provides, the parsed scene
  * says how large a world it needs, and the world is built in the caller's block through the
  * public core API. MIT licence: see LICENSE. */
@@ -14,6 +14,7 @@ extern "C" {
 #ifdef DRAPE_DOUBLE
 #define drape_scene_workspace_size drape_scene_workspace_size_f64
 #define drape_scene_parse drape_scene_parse_f64
+#define drape_scene_parse_all_errors drape_scene_parse_all_errors_f64
 #define drape_scene_build drape_scene_build_f64
 #define drape_scene_format_error drape_scene_format_error_f64
 #define drape_scene_result_string drape_scene_result_string_f64
@@ -34,6 +35,8 @@ typedef enum drape_scene_result {
 #define DRAPE_SCENE_FORMAT "drape-scene/1"
 /// Nesting depth the loader accepts (deeper texts are JSON errors).
 #define DRAPE_SCENE_MAX_DEPTH 32
+/// Scene errors drape-run lists for one file (a good capacity for drape_scene_parse_all_errors).
+#define DRAPE_SCENE_MAX_ERRORS 20
 /// Alignment the workspace must have.
 #define DRAPE_SCENE_WORKSPACE_ALIGNMENT 8
 
@@ -70,10 +73,18 @@ DRAPE_API drape_scene_result drape_scene_workspace_size(const char* text, size_t
                                                         drape_scene_error* error);
 
 /// Parses and validates a scene into scene, using workspace (aligned to DRAPE_SCENE_WORKSPACE_ALIGNMENT);
-/// the workspace must outlive the scene, the text need not. error may be NULL.
+/// the workspace must outlive the scene, the text need not. error (may be NULL) gets the first problem.
 DRAPE_API drape_scene_result drape_scene_parse(const char* text, size_t length, void* workspace,
                                                size_t workspace_bytes, drape_scene* scene,
                                                drape_scene_error* error);
+
+/// Like drape_scene_parse, but reads on after a scene error: errors[0..capacity) get the first problems
+/// found, sorted by line and column, and *error_count how many there were (it may exceed capacity).
+/// A JSON syntax error still stops at the first (there is no tree to read): then *error_count is 1.
+DRAPE_API drape_scene_result drape_scene_parse_all_errors(const char* text, size_t length, void* workspace,
+                                                          size_t workspace_bytes, drape_scene* scene,
+                                                          drape_scene_error* errors, int32_t capacity,
+                                                          int32_t* error_count);
 
 /// Builds the scene's world in memory (drape_world_memory_size(&scene->world_def) bytes, aligned to
 /// DRAPE_MEMORY_ALIGNMENT) with its surface, pins and forces; nothing is left behind on error.

@@ -1,4 +1,4 @@
-/* drape-run: loads a drape-scene/1 file, runs it and reports (DESIGN.md section 5).
+/* drape-run: loads a drape-scene/1 file, runs it and reports (docs/scenes.md describes the command).
  * Exit codes: 0 done, 1 usage or I/O error, 2 JSON syntax error, 3 scene error, 4 simulation failure. */
 #include "drape/drape.h"
 #include "drape/drape_scene.h"
@@ -328,10 +328,26 @@ static int report_scene_error(const char* file, const drape_scene_error* error, 
     return code;
 }
 
+/* Every problem the loader found, one line each as compilers print them, in file order. */
+static int report_scene_errors(const char* file, const drape_scene_error* errors, int32_t count, int code) {
+    int32_t i;
+    int32_t shown = count < DRAPE_SCENE_MAX_ERRORS ? count : DRAPE_SCENE_MAX_ERRORS;
+    for (i = 0; i < shown; i++) {
+        report_scene_error(file, &errors[i], code);
+    }
+    if (count > shown) {
+        fprintf(stderr, "%s: %ld more errors not shown (drape-run lists the first %d)\n", file, (long)(count - shown),
+                DRAPE_SCENE_MAX_ERRORS);
+    }
+    return code;
+}
+
 static int run_scene(const options* o) {
     run r;
     drape_scene scene;
     drape_scene_error error;
+    drape_scene_error errors[DRAPE_SCENE_MAX_ERRORS];
+    int32_t error_count = 1;
     drape_scene_result sr;
     drape_result result;
     drape_surface_info info;
@@ -361,12 +377,15 @@ static int run_scene(const options* o) {
             fprintf(stderr, "drape-run: %s: out of memory for the scene's workspace\n", o->scene);
             return EXIT_USAGE;
         }
-        sr = drape_scene_parse(text, length, workspace, workspace_bytes, &scene, &error);
+        sr = drape_scene_parse_all_errors(text, length, workspace, workspace_bytes, &scene, errors,
+                                          DRAPE_SCENE_MAX_ERRORS, &error_count);
+    } else {
+        errors[0] = error;
     }
     free(text);
     if (sr != DRAPE_SCENE_OK) {
         free(workspace);
-        return report_scene_error(o->scene, &error, sr == DRAPE_SCENE_ERROR_SYNTAX ? EXIT_SYNTAX : EXIT_SCENE);
+        return report_scene_errors(o->scene, errors, error_count, sr == DRAPE_SCENE_ERROR_SYNTAX ? EXIT_SYNTAX : EXIT_SCENE);
     }
     needed = drape_world_memory_size(&scene.world_def);
     block_bytes = needed < o->memory_limit ? needed : o->memory_limit;
