@@ -1,5 +1,8 @@
 /* drape: cloth as an elastic Cosserat surface, for games.
  * The core ABI. C99, dependency-free; the world lives in a block of memory the caller owns.
+ * Units: metres, kilograms and seconds throughout (forces in newtons, energies in joules); the
+ * model itself has no scale, but the defaults (gravity 9.8) and the vertex presets assume them.
+ * docs/model.md describes the model, docs/README.md lists the documentation.
  * MIT licence: see LICENSE. */
 #ifndef DRAPE_H
 #define DRAPE_H
@@ -214,7 +217,7 @@ typedef void drape_finish_task_fn(void* token, void* user);
 /// "Until the end of the run" for the until field of pins and forces.
 #define DRAPE_FOREVER (-1)
 
-/// Border conventions of the difference operators (DESIGN.md section 2).
+/// Border conventions of the difference operators (docs/model.md, "Borders").
 #define DRAPE_BOUNDARY_INWARD 0 ///< stencils always taken towards the inside of the grid (the paper's)
 #define DRAPE_BOUNDARY_ZEROED 1 ///< derivatives whose stencil leaves the grid are zero (Wu and Melo's)
 
@@ -261,9 +264,9 @@ typedef struct drape_world_def {
     uint32_t surface_capacity;    ///< surfaces alive at once
     uint32_t node_capacity;       ///< grid nodes summed over the live surfaces
     uint32_t constraint_capacity; ///< pin and force records (one per node each) summed over surfaces
-    drape_real gravity[3];        ///< acceleration of gravity; default (0, -9.8, 0)
-    drape_real fluid_viscosity;   ///< nu of the viscous fluid, >= 0; 0 (default) turns the fluid off
-    drape_real fluid_velocity[3]; ///< velocity u of the fluid (the wind); default 0
+    drape_real gravity[3];        ///< acceleration of gravity in m/s^2; default (0, -9.8, 0)
+    drape_real fluid_viscosity;   ///< nu of the viscous fluid in kg/(m^2 s), >= 0; 0 (default) turns the fluid off
+    drape_real fluid_velocity[3]; ///< velocity u of the fluid (the wind) in m/s; default 0
     drape_log_fn* log;            ///< optional; called for each error a call returns (from a worker thread
                                   ///< when the error happens inside a task)
     void* log_user;               ///< passed to log
@@ -277,18 +280,18 @@ typedef struct drape_world_def {
 
 /// Material of the paper's eq. 3: mass and damping densities and the tensors Phi, Psi, Theta.
 typedef struct drape_material {
-    drape_real density;      ///< mu, mass per unit rest area, > 0
-    drape_real damping;      ///< gamma, damping per unit rest area, >= 0
-    drape_real metric[3];    ///< Phi as [11, 12, 22], >= 0: resistance to metric change
-    drape_real curvature[3]; ///< Psi as [11, 12, 22], >= 0: resistance to curvature change
-    drape_real coupling[3];  ///< Theta as [11, 12, 22], any sign: couples metric and curvature
+    drape_real density;      ///< mu, mass per rest area in kg/m^2, > 0
+    drape_real damping;      ///< gamma, damping per rest area in kg/(m^2 s), >= 0
+    drape_real metric[3];    ///< Phi as [11, 12, 22] in J/m^2, >= 0: resistance to metric change
+    drape_real curvature[3]; ///< Psi as [11, 12, 22] in J, >= 0: resistance to curvature change
+    drape_real coupling[3];  ///< Theta as [11, 12, 22] in J/m, any sign: couples metric and curvature
 } drape_material;
 
 /// A rectangular surface. Get one from drape_default_surface_def().
 typedef struct drape_surface_def {
     int32_t resolution[2];  ///< m x n nodes along x1 and x2, each >= 3
-    drape_real size[2];     ///< rest width along axis1 and height along axis2, > 0
-    drape_real origin[3];   ///< rest position of node C1 = [0, 0]
+    drape_real size[2];     ///< rest width along axis1 and height along axis2 in metres, > 0
+    drape_real origin[3];   ///< rest position of node C1 = [0, 0], in metres
     drape_real axis1[3];    ///< unit direction of x1 (k); orthogonal to axis2
     drape_real axis2[3];    ///< unit direction of x2 (l)
     drape_material material;
@@ -296,8 +299,8 @@ typedef struct drape_surface_def {
     int32_t integrator;     ///< DRAPE_INTEGRATOR_EULER (default), DRAPE_INTEGRATOR_VERLET or DRAPE_INTEGRATOR_SEMI_IMPLICIT
     int32_t substeps;       ///< whole substeps per world step, >= 1 (default 1), or DRAPE_SUBSTEPS_AUTO
     int32_t max_substeps;   ///< ceiling for "auto" and for the guard's retries (default 64)
-    drape_real max_speed;   ///< optional speed clamp for every node; 0 (default) turns it off
-    drape_real sleep_speed; ///< a surface whose nodes all stay below this speed for DRAPE_SLEEP_STEPS steps, with
+    drape_real max_speed;   ///< optional speed clamp for every node in m/s; 0 (default) turns it off
+    drape_real sleep_speed; ///< a surface whose nodes all stay below this speed (m/s) for DRAPE_SLEEP_STEPS steps, with
                             ///< no constraint about to start or end, sleeps until something changes; 0 never sleeps
     drape_real solver_tolerance; ///< semi-implicit only: CG stops at this relative residual, in (0, 1) (default 1e-4)
     int32_t solver_iterations;   ///< semi-implicit only: CG iterations at most per substep, >= 1 (default 50)
@@ -313,7 +316,7 @@ typedef struct drape_pin_def {
     int64_t from;         ///< first iteration held (iterations count this surface's world steps)
     int64_t until;        ///< first iteration released, or DRAPE_FOREVER
     int32_t has_target;   ///< 0: hold at rest; 1: hold at target
-    drape_real target[3];
+    drape_real target[3]; ///< where the node is held when has_target is 1, in metres
     uint32_t internal_value; ///< set by drape_default_pin_def(); do not touch
 } drape_pin_def;
 
@@ -322,7 +325,7 @@ typedef struct drape_force_def {
     int32_t node[2];      ///< [k, l]
     int64_t from;         ///< first iteration it acts
     int64_t until;        ///< first iteration it no longer acts, or DRAPE_FOREVER
-    drape_real force[3];
+    drape_real force[3];  ///< in newtons
     uint32_t internal_value; ///< set by drape_default_force_def(); do not touch
 } drape_force_def;
 
@@ -355,7 +358,7 @@ typedef struct drape_surface_info {
     int32_t failed_steps;   ///< steps the guard gave up on (DRAPE_ERROR_UNSTABLE), since creation
     int32_t asleep;         ///< 1 while the surface sleeps (its steps cost next to nothing)
     int64_t iteration;      ///< world steps this surface has taken
-    drape_real spacing[2];  ///< h1, h2
+    drape_real spacing[2];  ///< h1, h2 in metres
     void* user_data;
     int32_t solver_iterations; ///< semi-implicit: CG iterations of the last substep (0 for the explicit schemes)
     drape_real solver_residual; ///< semi-implicit: relative residual CG reached in the last substep
@@ -363,7 +366,7 @@ typedef struct drape_surface_info {
                             ///< it, so that a cloth far from the world origin behaves as at the origin (0.3)
 } drape_surface_info;
 
-/// Energies of a surface: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).
+/// Energies of a surface in joules: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).
 typedef struct drape_energy {
     double kinetic;
     double internal;
@@ -385,11 +388,11 @@ typedef struct drape_world drape_world;
 
 /// Defaults: 16 surfaces, 16384 nodes, 1024 constraints, gravity (0, -9.8, 0), no fluid.
 DRAPE_API drape_world_def drape_default_world_def(void);
-/// Defaults: a 20 x 20 flat sheet of 1 x 1 in the x-y plane, the default material, inward borders, Euler,
-/// 1 substep (at most 64), sleep below 0.02 units/s, no speed clamp, no custom effect; for the semi-implicit
+/// Defaults: a 20 x 20 flat sheet of 1 m x 1 m in the x-y plane, the default material, inward borders, Euler,
+/// 1 substep (at most 64), sleep below 0.02 m/s, no speed clamp, no custom effect; for the semi-implicit
 /// scheme CG to a relative residual of 1e-4 in at most 50 iterations.
 DRAPE_API drape_surface_def drape_default_surface_def(void);
-/// Defaults: density 0.2, damping 0, metric 2000, curvature 0.5, coupling 0.
+/// Defaults: density 0.2 kg/m^2, damping 0, metric 2000 J/m^2, curvature 0.5 J, coupling 0.
 DRAPE_API drape_material drape_default_material(void);
 /// Defaults: node [0, 0], held at rest for the whole run.
 DRAPE_API drape_pin_def drape_default_pin_def(void);
@@ -430,19 +433,19 @@ DRAPE_API int32_t drape_surface_is_valid(const drape_world* world, drape_surface
 /// The size query: resolution, node count and state counters.
 DRAPE_API drape_result drape_surface_get_info(const drape_world* world, drape_surface_id surface,
                                               drape_surface_info* info);
-/// Copies positions as x, y, z per node into xyz (capacity reals long, at least 3 node_count).
+/// Copies positions in metres as x, y, z per node into xyz (capacity reals long, at least 3 node_count).
 DRAPE_API drape_result drape_surface_get_positions(const drape_world* world, drape_surface_id surface,
                                                    drape_real* xyz, size_t capacity);
 /// Copies the rest positions (the initial surface S0) like drape_surface_get_positions.
 DRAPE_API drape_result drape_surface_get_rest_positions(const drape_world* world, drape_surface_id surface,
                                                         drape_real* xyz, size_t capacity);
-/// Copies velocities like drape_surface_get_positions.
+/// Copies velocities (m/s) like drape_surface_get_positions.
 DRAPE_API drape_result drape_surface_get_velocities(const drape_world* world, drape_surface_id surface,
                                                     drape_real* xyz, size_t capacity);
 /// Copies the model's unit normals n = unit(a1 x a2); (0, 0, 0) where a node is degenerate.
 DRAPE_API drape_result drape_surface_get_normals(drape_world* world, drape_surface_id surface,
                                                  drape_real* xyz, size_t capacity);
-/// Computes the internal force -dE/dr at the current positions into xyz.
+/// Computes the internal force -dE/dr (newtons) at the current positions into xyz.
 DRAPE_API drape_result drape_surface_get_internal_forces(drape_world* world, drape_surface_id surface,
                                                          drape_real* xyz, size_t capacity);
 /// Replaces the positions (3 node_count finite reals); velocities are kept.
@@ -460,11 +463,11 @@ DRAPE_API drape_result drape_surface_add_pin(drape_world* world, drape_surface_i
 /// Adds a point-force record; uses one unit of the world's constraint capacity.
 DRAPE_API drape_result drape_surface_add_force(drape_world* world, drape_surface_id surface,
                                                const drape_force_def* force);
-/// The stable explicit time step of the current state: 2 / omega_max from a bound on the
-/// tangent stiffness over the node masses, reduced for damping and the fluid (DESIGN.md 2).
+/// The stable explicit time step of the current state in seconds: 2 / omega_max from a bound on the
+/// tangent stiffness over the node masses, reduced for damping and the fluid (docs/model.md, "Stability").
 DRAPE_API drape_result drape_surface_stable_time_step(drape_world* world, drape_surface_id surface,
                                                       drape_real* time_step);
-/// Moves the surface, its rest shape and its pin targets rigidly: r -> R r + t, R a 3x3
+/// Moves the surface, its rest shape and its pin targets rigidly: r -> R r + t (t in metres), R a 3x3
 /// row-major rotation; velocities are rotated (keep_velocity 1) or cleared (0).
 DRAPE_API drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface,
                                               const drape_real rotation[9], const drape_real translation[3],
