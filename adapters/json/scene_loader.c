@@ -1,4 +1,4 @@
-/* drape scene loader: validates a drape-scene/1 text (SCENE.md) into core defs and constraint
+/* drape scene loader: validates a drape-scene/1 text (docs/scenes.md) into core defs and constraint
  * items kept in the caller's workspace, then builds the world through the public API. A scene
  * error does not stop the reading: each read_* function records what is wrong (key path, line
  * and column of the value at fault) and returns whether its output is usable, and checks that

@@ -9,7 +9,7 @@
 #   aarch64  aarch64-linux-gnu-gcc (gcc-aarch64-linux-gnu, libcmocka-dev:arm64), run under
 #            qemu-aarch64 -L /usr/aarch64-linux-gnu
 # A program the kernel cannot run (no IA-32 emulation, another CPU) runs under qemu-user;
-# test_stability, test_dynamics and test_threads are skipped there (10-25 s, 10 s and 4 s
+# test_stability, test_dynamics and test_threads are skipped there (10-25 s, 2 s and 1 s
 # natively, ten times that emulated; threads crawl under qemu-user), and test_asserts (its forked
 # children's traps did not come back under qemu-aarch64): SKIP_EMULATED= runs them.
 # test_golden runs everywhere (its recorded digests are the cross-target check); emulated, it gets
