@@ -67,7 +67,7 @@ TEST_BIN := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 TOOL_BIN := $(addprefix $(BUILD)/,$(TOOLS))
 BENCH_BIN := $(patsubst samples/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
-.PHONY: all test run bench clean check-core-deps check-headers check-readme cmocka sanitize
+.PHONY: all test run bench clean check-core-deps check-headers check-readme check-docs cmocka sanitize
 .DEFAULT_GOAL := all
 
 all: $(LIB32) $(LIB64) $(LIBSO) $(TOOL_BIN)
@@ -156,14 +156,18 @@ check-headers:
 	  $(CXX) -std=c++11 -pedantic -Wall -Wextra -Werror -Iinclude -c $(BUILD)/headers/check.cpp -o $(BUILD)/headers/cpp.o || exit 1; \
 	done; echo "check-headers: include/drape/*.h compile as C99 -pedantic and as C++11"
 
-# The README's API example (the c block after <!-- example -->) compiles and runs.
+# The README's game-loop example (the c block after <!-- example -->) compiles and runs.
 check-readme: $(LIB32)
 	@mkdir -p $(BUILD)/readme
 	@awk '/<!-- example -->/{on=1; next} on && /^```c/{inside=1; next} inside && /^```/{exit} inside{print}' README.md > $(BUILD)/readme/example.c
 	@$(CC) $(CFLAGS_SAMPLE) -o $(BUILD)/readme/example $(BUILD)/readme/example.c $(LIB32) $(LDLIBS)
 	@$(BUILD)/readme/example && echo "check-readme: the README example compiled and ran"
 
-test: check-core-deps check-headers check-readme $(LIBSO) $(TEST_BIN) $(TOOL_BIN)
+# The documentation cites only what the repository holds (tests/check_docs.sh says what it checks).
+check-docs:
+	@sh tests/check_docs.sh
+
+test: check-core-deps check-headers check-readme check-docs $(LIBSO) $(TEST_BIN) $(TOOL_BIN)
 	@failed=0; passed=0; \
 	for t in $(TEST_BIN); do \
 	  echo "== $$t"; \
