@@ -217,7 +217,7 @@ typedef void drape_finish_task_fn(void* token, void* user);
 /// "Until the end of the run" for the until field of pins and forces.
 #define DRAPE_FOREVER (-1)
 
-/// Border conventions of the difference operators (docs/model.md, "Borders").
+/// Border conventions of the difference operators (docs/model.md, "Difference operators and borders").
 #define DRAPE_BOUNDARY_INWARD 0 ///< stencils always taken towards the inside of the grid (the paper's)
 #define DRAPE_BOUNDARY_ZEROED 1 ///< derivatives whose stencil leaves the grid are zero (Wu and Melo's)
 
