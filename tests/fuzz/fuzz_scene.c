@@ -1,5 +1,5 @@
-/* libFuzzer harness for the scene loader: tokenise, validate, build the world when it is small,
- * take one step. Built and run by `make fuzz` (clang, -fsanitize=fuzzer,address,undefined). */
+/* libFuzzer harness for the scene loader: tokenise, validate (with the first error, and with every
+ * error, which must agree), build the world when it is small, take one step. Built and run by `make fuzz` (clang, -fsanitize=fuzzer,address,undefined). */
 #include "drape/drape.h"
 #include "drape/drape_json.h"
 #include "drape/drape_scene.h"
@@ -27,6 +27,24 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     workspace = malloc(bytes > 0 ? bytes : 1);
     if (workspace == NULL) {
         return 0;
+    }
+    {
+        /* The all-errors reading agrees with the first-error one: same result, and (when it goes
+         * on past a scene error) at least the one error, each located and formatted. */
+        drape_scene_error errors[4];
+        int32_t count = -1;
+        int32_t i;
+        drape_scene_result all = drape_scene_parse_all_errors(text, size, workspace, bytes, &scene, errors, 4, &count);
+        drape_scene_result first = drape_scene_parse(text, size, workspace, bytes, &scene, &error);
+        if (all != first || (all == DRAPE_SCENE_OK) != (count == 0) || count < 0) {
+            abort();
+        }
+        for (i = 0; i < count && i < 4; i++) {
+            drape_scene_format_error(&errors[i], "fuzz.json", line, sizeof line);
+            if (all == DRAPE_SCENE_ERROR_SCENE && (errors[i].line < 1 || errors[i].path[0] == '\0')) {
+                abort();
+            }
+        }
     }
     if (drape_scene_parse(text, size, workspace, bytes, &scene, &error) == DRAPE_SCENE_OK) {
         size_t needed = drape_world_memory_size(&scene.world_def);
