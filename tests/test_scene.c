@@ -215,6 +215,14 @@ static void test_a_mistake_is_reported_once_not_again_by_what_depends_on_it(void
     assert_string_equal(errors[1].path, "surface.resolution[0]");
     assert_string_equal(errors[2].path, "simulation.pins[0].from");
     assert_int_equal(errors[2].line, 2);
+    /* A spacing outside the core's limits is the file's error, named at surface.size. */
+    assert_int_equal(parse_all_errors("{\"format\": \"drape-scene/1\", \"surface\": {\"size\": [1e-4, 1], "
+                                      "\"resolution\": [20, 20]}}",
+                                      errors, DRAPE_SCENE_MAX_ERRORS, &count),
+                     DRAPE_SCENE_ERROR_SCENE);
+    assert_int_equal(count, 1);
+    assert_string_equal(errors[0].path, "surface.size");
+    assert_non_null(strstr(errors[0].message, "must lie between 0.0001 and 100 m"));
 }
 
 static void test_errors_stop_at_the_limit_and_syntax_at_the_first(void** state) {

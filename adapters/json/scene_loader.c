@@ -501,11 +501,12 @@ static drape_scene_result read_surface(loader* L, int32_t index) {
     }
     for (a = 0; a < 2; a++) {
         double spacing = (double)def->size[a] / (double)(def->resolution[a] - 1);
-        if (!(spacing >= 1e-6 && spacing <= 1e6)) {
+        /* The core's limits (docs/robustness.md), so that the file, not the build, is blamed. */
+        if (!(spacing >= DRAPE_MIN_SPACING && spacing <= DRAPE_MAX_SPACING)) {
             int32_t at = v[1] >= 0 ? v[1] : (v[2] >= 0 ? v[2] : index);
             size_t mark = push_key(L, v[1] >= 0 ? "size" : "resolution");
-            result = FAIL(L, at, "the grid spacing size[%ld] / (resolution[%ld] - 1) must lie between 1e-6 and 1e6",
-                          (long)a, (long)a);
+            result = FAIL(L, at, "the grid spacing size[%ld] / (resolution[%ld] - 1) is %g m; it must lie "
+                          "between %g and %g m", (long)a, (long)a, spacing, DRAPE_MIN_SPACING, DRAPE_MAX_SPACING);
             pop(L, mark);
             status = result;
             break;
