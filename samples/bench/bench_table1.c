@@ -1,6 +1,6 @@
 /* The paper's Table 1 on this machine: T (seconds for 20000 iterations) and t (seconds per
  * iteration) for its six scenes, loaded from the samples/scenes files through the scene loader,
- * next to the paper's own numbers (AMD 3 GHz, 2006; DESIGN.md section 1).
+ * next to the paper's own numbers (AMD 3 GHz, 2006; docs/performance.md has both).
  *
  *   bench_table1 [--quick] [--full] [--runs N] [--iterations N] [--scenes DIR]
  *
@@ -35,7 +35,7 @@ typedef struct paper_row {
     double t;           /* the paper's seconds per iteration */
 } paper_row;
 
-/* DESIGN.md section 1, Table 1. */
+/* The paper's Table 1 (docs/performance.md). */
 static const paper_row paper[] = {
     {"flag8", "flag 8x8 (Fig. 11)", 64, 6, 3.00e-4},
     {"flag", "flag 20x20 (Fig. 1a)", 400, 41, 2.05e-3},
