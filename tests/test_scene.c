@@ -681,6 +681,37 @@ static void test_frames_and_png_are_written(void** state) {
     remove(png);
 }
 
+/* drape-run reads a scene of exactly 64 MiB (the limit) and refuses one byte more, saying so
+ * (it used to refuse both as "larger than 64 MiB"). The scene is padded with spaces. */
+static void write_padded_scene(const char* path, size_t bytes) {
+    static const char scene[] = "{\"format\": \"drape-scene/1\", \"simulation\": {\"iterations\": 1}}";
+    FILE* f = fopen(path, "wb");
+    static char spaces[65536];
+    size_t left = bytes - (sizeof scene - 1);
+    assert_non_null(f);
+    memset(spaces, ' ', sizeof spaces);
+    assert_int_equal(fwrite(scene, 1, sizeof scene - 1, f), sizeof scene - 1);
+    while (left > 0) {
+        size_t chunk = left < sizeof spaces ? left : sizeof spaces;
+        assert_int_equal(fwrite(spaces, 1, chunk, f), chunk);
+        left -= chunk;
+    }
+    assert_int_equal(fclose(f), 0);
+}
+
+static void test_scene_of_exactly_64_mib_is_read(void** state) {
+    char path[512], arguments[600], err[1024];
+    (void)state;
+    snprintf(path, sizeof path, "%s/tests/test_scene_64mib_%ld.json", build_dir(), (long)getpid());
+    snprintf(arguments, sizeof arguments, "'%s' --quiet", path);
+    write_padded_scene(path, (size_t)64 << 20);
+    assert_int_equal(run_tool(arguments, err, sizeof err), 0);
+    write_padded_scene(path, ((size_t)64 << 20) + 1);
+    assert_int_equal(run_tool(arguments, err, sizeof err), 1);
+    assert_non_null(strstr(err, "larger than 64 MiB"));
+    remove(path);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bad_fixtures_give_documented_exit_and_one_line),
@@ -701,6 +732,7 @@ int main(void) {
         cmocka_unit_test(test_energy_file_has_one_line_per_frame),
         cmocka_unit_test(test_summary_line_has_the_documented_form),
         cmocka_unit_test(test_frames_and_png_are_written),
+        cmocka_unit_test(test_scene_of_exactly_64_mib_is_read),
     };
     return cmocka_run_group_tests_name("scene", tests, NULL, NULL);
 }

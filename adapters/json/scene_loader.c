@@ -178,6 +178,33 @@ static drape_scene_result fail_expected(loader* L, int32_t index, const char* ex
 
 /* ---- objects: known keys, unknown keys with a suggestion, duplicates ---- */
 
+/* Rewrites the control characters of a decoded key (NUL included) as \u00XX in place, so that a
+ * message shows "simulation\u0000" rather than a name that looks like a known one; returns the new
+ * length (cut to fit capacity - 1, never inside an escape). */
+static size_t escape_controls(char* name, size_t length, size_t capacity) {
+    char shown[72];
+    size_t used = 0;
+    size_t i;
+    for (i = 0; i < length && used + 1 < sizeof shown; i++) {
+        const unsigned char c = (unsigned char)name[i];
+        if (c < 0x20 || c == 0x7f) {
+            if (used + 7 > sizeof shown) {
+                break;
+            }
+            snprintf(shown + used, 7, "\\u%04x", c);
+            used += 6;
+        } else {
+            shown[used++] = (char)c;
+        }
+    }
+    if (used >= capacity) {
+        used = capacity - 1;
+    }
+    memcpy(name, shown, used);
+    name[used] = 0;
+    return used;
+}
+
 /* Optimal string alignment distance (edits, with adjacent transpositions) between two short strings. */
 static int32_t edit_distance(const char* a, size_t na, const char* b, size_t nb) {
     int32_t rows[3][65];
@@ -243,6 +270,7 @@ static drape_scene_result scan_object(loader* L, int32_t index, const char* cons
             size_t length = 0;
             size_t mark;
             drape_json_string_decode(L->text, &L->tokens[key], name, sizeof name, &length);
+            length = escape_controls(name, length < sizeof name ? length : sizeof name - 1, sizeof name);
             if (length >= sizeof name) {
                 /* Too long to show whole: keep 60 bytes, cut at a character boundary. */
                 length = 60;
@@ -369,6 +397,29 @@ static drape_scene_result read_reals(loader* L, int32_t index, int32_t count, in
     return status;
 }
 
+/* count numbers of any sign, each within [-limit, limit]: the core's limits (DRAPE_MAX_*), checked
+ * here so that the error names the key instead of surfacing later as an unstable step. */
+static drape_scene_result read_bounded(loader* L, int32_t index, int32_t count, double limit, const char* what,
+                                       drape_real* out) {
+    drape_scene_result status = read_reals(L, index, count, ANY_SIGN, out);
+    int32_t element = index + 1;
+    int32_t i;
+    if (status != DRAPE_SCENE_OK) {
+        return status;
+    }
+    for (i = 0; i < count; i++) {
+        if (!((double)out[i] <= limit && (double)out[i] >= -limit)) {
+            char expected[96];
+            size_t mark = push_index(L, i);
+            snprintf(expected, sizeof expected, "a number within +-%g (%s)", limit, what);
+            status = fail_expected(L, element, expected);
+            pop(L, mark);
+        }
+        element = L->tokens[element].next;
+    }
+    return status;
+}
+
 /* A material tensor: one number for all entries, or [11, 12, 22]. */
 static drape_scene_result read_tensor(loader* L, int32_t index, int32_t sign, drape_real out[3]) {
     if (L->tokens[index].type == DRAPE_JSON_ARRAY && L->tokens[index].count == 3) {
@@ -484,7 +535,7 @@ static drape_scene_result read_surface(loader* L, int32_t index) {
     WITH_KEY(L, status, "shape", v[0], read_choice(L, v[0], shapes, 1, "\"rectangle\" (the only shape of drape-scene/1)", &shape));
     WITH_KEY(L, size_ok, "size", v[1], read_reals(L, v[1], 2, POSITIVE, def->size));
     WITH_KEY(L, resolution_ok, "resolution", v[2], read_resolution(L, v[2], def->resolution));
-    WITH_KEY(L, status, "origin", v[3], read_reals(L, v[3], 3, ANY_SIGN, def->origin));
+    WITH_KEY(L, status, "origin", v[3], read_bounded(L, v[3], 3, DRAPE_MAX_COORDINATE, "m, DRAPE_MAX_COORDINATE", def->origin));
     WITH_KEY(L, axes_ok, "axis1", v[4], read_reals(L, v[4], 3, ANY_SIGN, def->axis1));
     WITH_KEY(L, axes_ok, "axis2", v[5], read_reals(L, v[5], 3, ANY_SIGN, def->axis2));
     WITH_KEY(L, status, "material", v[6], read_material(L, v[6], &def->material));
@@ -553,7 +604,7 @@ static drape_scene_result read_fluid(loader* L, int32_t index) {
         return status;
     }
     WITH_KEY(L, status, "viscosity", v[0], read_real(L, v[0], NON_NEGATIVE, &viscosity));
-    WITH_KEY(L, status, "velocity", v[1], read_reals(L, v[1], 3, ANY_SIGN, velocity));
+    WITH_KEY(L, status, "velocity", v[1], read_bounded(L, v[1], 3, DRAPE_MAX_VELOCITY, "m/s, DRAPE_MAX_VELOCITY", velocity));
     if (status == DRAPE_SCENE_OK && viscosity > 0) {
         def->fluid_viscosity = viscosity;
         memcpy(def->fluid_velocity, velocity, sizeof velocity);
@@ -568,7 +619,8 @@ static drape_scene_result read_environment(loader* L, int32_t index) {
     if (status != DRAPE_SCENE_OK) {
         return status;
     }
-    WITH_KEY(L, status, "gravity", v[0], read_reals(L, v[0], 3, ANY_SIGN, L->scene->world_def.gravity));
+    WITH_KEY(L, status, "gravity", v[0], read_bounded(L, v[0], 3, DRAPE_MAX_ACCELERATION, "m/s^2, DRAPE_MAX_ACCELERATION",
+                                                   L->scene->world_def.gravity));
     WITH_KEY(L, status, "fluid", v[1], read_fluid(L, v[1]));
     return status;
 }
@@ -756,7 +808,9 @@ static drape_scene_result read_constraint(loader* L, int32_t index, int32_t kind
     if (vector >= 0) {
         prototype.has_target = kind == ITEM_PIN;
         WITH_KEY(L, vector_ok, kind == ITEM_PIN ? "target" : "force", vector,
-                 read_reals(L, vector, 3, ANY_SIGN, prototype.vector));
+                 kind == ITEM_PIN
+                     ? read_bounded(L, vector, 3, DRAPE_MAX_COORDINATE, "m, DRAPE_MAX_COORDINATE", prototype.vector)
+                     : read_bounded(L, vector, 3, DRAPE_MAX_FORCE, "N, DRAPE_MAX_FORCE", prototype.vector));
     }
     {
         int32_t first = L->item_count;

@@ -135,12 +135,17 @@ static char* read_file(const char* path, size_t* length) {
         size_t got;
         if (size == capacity) {
             char* bigger;
-            capacity = capacity ? capacity * 2 : 65536;
-            if (capacity > MAX_SCENE_BYTES + 1) {
+            /* Room for one byte past the limit: a file of exactly MAX_SCENE_BYTES reads whole and
+             * meets its end; only a larger one fills that byte. */
+            if (capacity == MAX_SCENE_BYTES + 1) {
                 free(data);
                 fclose(f);
                 errno = EFBIG;
                 return NULL;
+            }
+            capacity = capacity ? capacity * 2 : 65536;
+            if (capacity > MAX_SCENE_BYTES + 1) {
+                capacity = MAX_SCENE_BYTES + 1;
             }
             bigger = (char*)realloc(data, capacity);
             if (bigger == NULL) {
