@@ -5,6 +5,7 @@
 #include "check.h"
 #include "effects.h"
 #include "local_frame.h"
+#include "implicit.h"
 #include "model.h"
 #include "semi_implicit.h"
 #include "stability.h"
@@ -193,7 +194,7 @@ static void check_task(int32_t begin, int32_t end, uint32_t worker, void* contex
 
 /* Runs task over the surface's bands, through the world's task callbacks when it has them and
  * the surface is asked to (parallel), else on the calling thread. */
-static void run_bands(const drape_world* world, const surface* s, int parallel, drape_task_fn* task, void* context)
+void drape_integrator_run_bands(const drape_world* world, const surface* s, int parallel, drape_task_fn* task, void* context)
 {
     if (parallel && world->def.enqueue_task && s->band_count > 1) {
         void* token = world->def.enqueue_task(task, s->band_count, 1, context, world->def.task_user);
@@ -250,13 +251,27 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
     work.effects = effects;
     work.h = h;
     work.flags = flags;
+    if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) {
+        /* Backward Euler (src/implicit.c): the same phases, the update replaced by a Newton solve. */
+        for (int32_t step = 0; step < substeps; ++step) {
+            const double start = drape_implicit_begin(world, s, effects, flags, h, parallel, save && step == 0, kinetic);
+            if (step == 0) internal = start;
+            if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_FORCES, h);
+            drape_implicit_finish(world, s, effects, flags, h, parallel);
+            if (s->max_speed > 0) clamp_speed(s, h, 0, s->count);
+            if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
+            if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count);
+        }
+        drape_integrator_run_bands(world, s, parallel, check_task, &work);
+        return internal;
+    }
     const int whole = (effects & EFFECT_CUSTOM) || s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT;
     for (int32_t step = 0; step < substeps; ++step) {
         work.flags = flags | (step == 0 ? (uint32_t)MODEL_ENERGY : 0u);
         work.save = save && step == 0;
         work.fused = !whole;
         work.check = !whole && step == substeps - 1;
-        run_bands(world, s, parallel, stress_task, &work);
+        drape_integrator_run_bands(world, s, parallel, stress_task, &work);
         if (work.save) *kinetic = drape_guard_kinetic(s);
         if (step == 0) {
             for (int32_t b = 0; b < s->band_count; ++b) internal += s->band_energy[b];
@@ -266,7 +281,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
             for (int32_t b = 0; b < s->band_count; ++b) degenerate += s->band_degenerate[b];
             s->degenerate_nodes = degenerate;
         }
-        run_bands(world, s, parallel, gather_task, &work);
+        drape_integrator_run_bands(world, s, parallel, gather_task, &work);
         if (whole) {
             if (effects & EFFECT_FORCES) drape_effects_add_point_forces(world, s, 0, s->count);
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_FORCES, h);
@@ -274,7 +289,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
                 drape_semi_implicit_update(world, s, effects, h);
                 if (s->max_speed > 0) clamp_speed(s, h, 0, s->count);
             } else {
-                run_bands(world, s, parallel, update_task, &work);
+                drape_integrator_run_bands(world, s, parallel, update_task, &work);
             }
         }
         if (s->integrator == DRAPE_INTEGRATOR_VERLET) s->verlet_started = 1;
@@ -283,7 +298,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
             if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count);
         }
     }
-    if (whole) run_bands(world, s, parallel, check_task, &work);
+    if (whole) drape_integrator_run_bands(world, s, parallel, check_task, &work);
     return internal;
 }
 
@@ -339,9 +354,10 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
         }
         budget.kinetic = drape_guard_kinetic(s);
     }
-    /* "auto" follows the explicit limit, which the semi-implicit scheme does not have. */
-    int32_t substeps = s->substeps != DRAPE_SUBSTEPS_AUTO ? s->substeps
-                       : (s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT ? 1 : auto_substeps(world, s, dt));
+    /* "auto" follows the explicit limit, which the (semi-)implicit schemes do not have: one substep,
+     * more only after the guard rejected a step. */
+    const int solved = s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT || s->integrator == DRAPE_INTEGRATOR_IMPLICIT;
+    int32_t substeps = s->substeps != DRAPE_SUBSTEPS_AUTO ? s->substeps : (solved ? 1 : auto_substeps(world, s, dt));
     /* After a rejection the surface keeps the substeps that worked for a while, rather than
      * failing and retrying every step. */
     if (s->boost_steps_left > 0) {

@@ -29,7 +29,7 @@ const char* drape_message_string(int32_t message)
     return "unknown message";
 }
 
-void drape_log_error(drape_log_fn* log, void* user, const char* caller, drape_message message)
+static void log_line(int32_t severity, drape_log_fn* log, void* user, const char* caller, drape_message message)
 {
     if (!log) return;
     char line[256];
@@ -40,5 +40,15 @@ void drape_log_error(drape_log_fn* log, void* user, const char* caller, drape_me
     for (const char* part = drape_message_string((int32_t)message); *part && used < sizeof line - 1; ++part)
         line[used++] = *part;
     line[used] = 0;
-    log(DRAPE_LOG_ERROR, (int32_t)message, line, user);
+    log(severity, (int32_t)message, line, user);
+}
+
+void drape_log_error(drape_log_fn* log, void* user, const char* caller, drape_message message)
+{
+    log_line(DRAPE_LOG_ERROR, log, user, caller, message);
+}
+
+void drape_log_warning(drape_log_fn* log, void* user, const char* caller, drape_message message)
+{
+    log_line(DRAPE_LOG_WARNING, log, user, caller, message);
 }

@@ -8,4 +8,8 @@
 /// Calls log (if set) with DRAPE_LOG_ERROR, the message id and "caller: text of the message".
 void drape_log_error(drape_log_fn* log, void* user, const char* caller, drape_message message);
 
+/// The same with DRAPE_LOG_WARNING: for what a call did not finish as asked but survived (an
+/// unconverged solver step).
+void drape_log_warning(drape_log_fn* log, void* user, const char* caller, drape_message message);
+
 #endif

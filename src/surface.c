@@ -53,6 +53,8 @@ drape_surface_def drape_default_surface_def(void)
     def.sleep_speed = (drape_real)0.02;
     def.solver_tolerance = (drape_real)1e-4;
     def.solver_iterations = 50;
+    def.newton_tolerance = (drape_real)1e-2;
+    def.newton_iterations = 10;
     def.internal_value = DEF_COOKIE;
     return def;
 }
@@ -92,11 +94,14 @@ static drape_message surface_def_problem(const drape_surface_def* def)
     if (def->boundary != DRAPE_BOUNDARY_INWARD && def->boundary != DRAPE_BOUNDARY_ZEROED)
         return DRAPE_MESSAGE_SURFACE_BOUNDARY;
     if (def->integrator != DRAPE_INTEGRATOR_EULER && def->integrator != DRAPE_INTEGRATOR_VERLET &&
-        def->integrator != DRAPE_INTEGRATOR_SEMI_IMPLICIT)
+        def->integrator != DRAPE_INTEGRATOR_SEMI_IMPLICIT && def->integrator != DRAPE_INTEGRATOR_IMPLICIT)
         return DRAPE_MESSAGE_SURFACE_INTEGRATOR;
     if (!real_is_finite(def->solver_tolerance) || !(def->solver_tolerance > 0) || !(def->solver_tolerance < 1))
         return DRAPE_MESSAGE_SOLVER_TOLERANCE;
     if (def->solver_iterations < 1 || def->solver_iterations > 100000) return DRAPE_MESSAGE_SOLVER_ITERATIONS;
+    if (!real_is_finite(def->newton_tolerance) || !(def->newton_tolerance > 0) || !(def->newton_tolerance < 1))
+        return DRAPE_MESSAGE_NEWTON_TOLERANCE;
+    if (def->newton_iterations < 1 || def->newton_iterations > 1000) return DRAPE_MESSAGE_NEWTON_ITERATIONS;
     if ((def->substeps < 1 && def->substeps != DRAPE_SUBSTEPS_AUTO) || def->substeps > 100000)
         return DRAPE_MESSAGE_SUBSTEPS;
     if (def->max_substeps < 1 || def->max_substeps > 100000) return DRAPE_MESSAGE_MAX_SUBSTEPS;
@@ -135,13 +140,14 @@ drape_result drape_surface_create(drape_world* world, const drape_surface_def* d
     if (count > world->def.node_capacity - world->node_count)
         return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_NODE_CAPACITY_USED);
     /* May compact the pool: surface pointers taken before this call are stale after it. */
-    unsigned char* block = drape_memory_pool_alloc(&world->pool, drape_layout_bytes(m, n), (uint32_t)slot_index);
+    unsigned char* block = drape_memory_pool_alloc(&world->pool, drape_layout_bytes(m, n, def->integrator), (uint32_t)slot_index);
     if (!block) return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_MEMORY_FULL);
     surface* s = (surface*)(void*)block;
     memset(s, 0, sizeof *s);
     s->m = m;
     s->n = n;
     s->count = (int32_t)count;
+    s->integrator = def->integrator; /* the layout depends on it */
     drape_layout_arrays(s);
     drape_layout_init(s, def);
     drape_world_take_slot(world, slot_index, s, out_surface);
@@ -345,6 +351,9 @@ drape_result drape_surface_get_info(const drape_world* world, drape_surface_id s
     info->last_substeps = s->last_substeps;
     info->solver_iterations = s->solver_last_iterations;
     info->solver_residual = s->solver_last_residual;
+    info->newton_iterations = s->newton_last_iterations;
+    info->newton_residual = s->newton_last_residual;
+    info->unconverged_steps = s->unconverged_steps;
     info->rejected_steps = s->rejected_steps;
     info->failed_steps = s->failed_steps;
     info->asleep = s->asleep;

@@ -21,7 +21,15 @@
  *   q22 = the inverse diagonal of its preconditioner (src/semi_implicit.c).
  * - backup: the state at the start of the current step (the guard's copy), valid from the
  *   step's first substep until it is accepted or restored.
- * - solver: the semi-implicit scheme's CG vectors, within one substep only.
+ * - solver: the semi-implicit scheme's CG vectors, within one substep only; the implicit scheme's
+ *   Newton increment dx (0..2) and CG search direction (6..8), within one Newton step.
+ * - implicit (implicit surfaces only, src/implicit.h): within one substep, the accepted Newton
+ *   iterate, the constant external forces, the gradient of the incremental potential, and per
+ *   multigrid level the frozen coefficients, inverse diagonal blocks and V-cycle vectors; level 0's
+ *   b is the CG residual, its u the preconditioned residual. Undefined between steps. During the
+ *   implicit substep fx fy fz hold the internal force of the last gather (and, between
+ *   drape_implicit_begin and _finish, the custom effect's forces); nx ny nz keep the normals at t
+ *   (the fluid's), since the Newton passes do not store normals.
  * - band_scratch: per band, 9 m reals. During the gather pass, its three vector rows; after
  *   drape_guard_sum_band, the band's guard sums (past the first row); the getters that run a
  *   stress pass between steps (normals, energy) use it as the stress pass's scratch. */
@@ -75,6 +83,12 @@ typedef struct surface {
     int32_t solver_iterations;          ///< semi-implicit: CG iterations at most per substep
     int32_t solver_last_iterations;     ///< of the last substep
     drape_real solver_last_residual;    ///< of the last substep
+    drape_real newton_tolerance;        ///< implicit: relative gradient norm at which Newton stops
+    int32_t newton_iterations;          ///< implicit: Newton steps at most per substep
+    int32_t newton_last_iterations;     ///< implicit: of the last substep
+    drape_real newton_last_residual;    ///< implicit: of the last substep
+    int32_t unconverged_steps;          ///< implicit and semi-implicit substeps that stopped short of their tolerance
+    struct implicit_state* implicit;    ///< the implicit solver's arrays (src/implicit.h); NULL for the other schemes
     constraint_list pins, forces; ///< records in the world's constraint store (src/constraints.h)
     void* user_data;
     double origin[3];            ///< world position of the surface's local frame (see surface_to_local)
@@ -121,8 +135,9 @@ static inline void surface_to_world(const surface* s, const drape_real local[3],
 /// Rows of one band of work. Fixed, so that the result never depends on the thread count.
 #define SURFACE_BAND_ROWS 16
 
-/// Bytes of the arrays and header of an m x n surface.
-size_t drape_layout_bytes(int32_t m, int32_t n);
+/// Bytes of the arrays and header of an m x n surface with this integrator (the implicit one adds
+/// its solver's arrays).
+size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator);
 /// Upper bound of drape_layout_bytes over all shapes: fixed part + per node part times node count.
 size_t drape_layout_bytes_fixed(void);
 size_t drape_layout_bytes_per_node(void);

@@ -2,6 +2,7 @@
  * The public drape_surface_* calls live in surface.c. */
 #include "surface.h"
 
+#include "implicit.h"
 #include "model.h"
 #include "stability.h"
 #include "world.h"
@@ -30,24 +31,26 @@ static size_t node_array_bytes(int32_t count)
 
 static int32_t band_count_of(int32_t n) { return (n + SURFACE_BAND_ROWS - 1) / SURFACE_BAND_ROWS; }
 
-size_t drape_layout_bytes(int32_t m, int32_t n)
+size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator)
 {
     const int32_t count = m * n, bands = band_count_of(n);
     return memory_align(sizeof(surface)) + NODE_ARRAYS * node_array_bytes(count) + array_bytes(9 * m * bands) +
            3 * array_bytes(m) + 3 * array_bytes(n) + memory_align(sizeof(double) * (size_t)bands) +
-           memory_align(sizeof(int32_t) * (size_t)bands);
+           memory_align(sizeof(int32_t) * (size_t)bands) +
+           (integrator == DRAPE_INTEGRATOR_IMPLICIT ? drape_implicit_bytes(m, n) : 0);
 }
 
+/* The bounds cover the implicit solver's arrays, which any surface of the world may ask for. */
 size_t drape_layout_bytes_fixed(void)
 {
     return memory_align(sizeof(surface)) + NODE_ARRAYS * NODE_ARRAY_SLACK + (ALL_ARRAYS - NODE_ARRAYS) * MEMORY_ALIGN +
-           2 * MEMORY_ALIGN;
+           2 * MEMORY_ALIGN + drape_implicit_bytes_fixed();
 }
 
 /* With m, n >= 3 and B = ceil(n / 16) bands: 9 m B <= 9 m n / 16 + 9 m, 9 m + 3 m <= 4 m n,
  * 3 n <= m n and the 12 bytes a band <= one real a node, so NODE_ARRAYS + 7 reals a node bound
  * everything and surface_bytes <= fixed + count * per_node for every shape. */
-size_t drape_layout_bytes_per_node(void) { return sizeof(drape_real) * (NODE_ARRAYS + 7); }
+size_t drape_layout_bytes_per_node(void) { return sizeof(drape_real) * (NODE_ARRAYS + 7) + drape_implicit_bytes_per_node(); }
 
 void drape_layout_arrays(surface* s)
 {
@@ -76,6 +79,9 @@ void drape_layout_arrays(surface* s)
     s->band_energy = (double*)(void*)cursor;
     cursor += memory_align(sizeof(double) * (size_t)s->band_count);
     s->band_degenerate = (int32_t*)(void*)cursor;
+    cursor += memory_align(sizeof(int32_t) * (size_t)s->band_count);
+    s->implicit = NULL;
+    if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) drape_implicit_layout(s, cursor);
 }
 
 static void edge_weights(int32_t count, drape_real h, int32_t zeroed, drape_real* area, drape_real* w, drape_real* w2nd)
@@ -112,6 +118,8 @@ void drape_layout_init(surface* s, const drape_surface_def* def)
     s->sleep_speed = def->sleep_speed;
     s->solver_tolerance = def->solver_tolerance;
     s->solver_iterations = def->solver_iterations;
+    s->newton_tolerance = def->newton_tolerance;
+    s->newton_iterations = def->newton_iterations;
     s->effect = def->effect;
     s->effect_user = def->effect_user;
     s->last_substeps = def->substeps > 0 ? def->substeps : 1;
@@ -160,4 +168,5 @@ void drape_layout_init(surface* s, const drape_surface_def* def)
     memset(s->nz, 0, node);
     drape_model_rest_geometry(s);
     drape_layout_update_effects(s);
+    if (s->implicit) drape_implicit_init(s);
 }

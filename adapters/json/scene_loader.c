@@ -859,10 +859,12 @@ static drape_scene_result read_substeps(loader* L, int32_t index, int32_t* subst
 }
 
 static drape_scene_result read_integrator(loader* L, int32_t index, int32_t* integrator) {
-    static const char* const names[] = {"euler", "verlet", "semi-implicit"};
-    static const int32_t values[] = {DRAPE_INTEGRATOR_EULER, DRAPE_INTEGRATOR_VERLET, DRAPE_INTEGRATOR_SEMI_IMPLICIT};
+    static const char* const names[] = {"euler", "verlet", "semi-implicit", "implicit"};
+    static const int32_t values[] = {DRAPE_INTEGRATOR_EULER, DRAPE_INTEGRATOR_VERLET, DRAPE_INTEGRATOR_SEMI_IMPLICIT,
+                                     DRAPE_INTEGRATOR_IMPLICIT};
     int32_t choice = 0;
-    drape_scene_result result = read_choice(L, index, names, 3, "\"euler\", \"verlet\" or \"semi-implicit\"", &choice);
+    drape_scene_result result =
+        read_choice(L, index, names, 4, "\"euler\", \"verlet\", \"semi-implicit\" or \"implicit\"", &choice);
     if (result == DRAPE_SCENE_OK) {
         *integrator = values[choice];
     }
@@ -880,13 +882,13 @@ static drape_scene_result read_tolerance(loader* L, int32_t index, drape_real* t
 static drape_scene_result read_simulation(loader* L, int32_t index) {
     static const char* const names[] = {"integrator", "time_step", "iterations", "frame_every", "substeps",
                                         "boundary",   "pins",      "forces",     "solver_tolerance",
-                                        "solver_iterations"};
+                                        "solver_iterations", "newton_tolerance", "newton_iterations"};
     static const char* const boundaries[] = {"inward", "zeroed"};
     drape_surface_def* def = &L->scene->surface_def;
-    int32_t v[10];
+    int32_t v[12];
     int32_t boundary = 0;
     drape_scene_result boundary_ok = DRAPE_SCENE_OK;
-    drape_scene_result status = scan_object(L, index, names, 10, v);
+    drape_scene_result status = scan_object(L, index, names, 12, v);
     if (status != DRAPE_SCENE_OK) {
         return status;
     }
@@ -908,6 +910,8 @@ static drape_scene_result read_simulation(loader* L, int32_t index) {
     WITH_KEY(L, status, "forces", v[7], read_constraints(L, v[7], ITEM_FORCE));
     WITH_KEY(L, status, "solver_tolerance", v[8], read_tolerance(L, v[8], &def->solver_tolerance));
     WITH_KEY(L, status, "solver_iterations", v[9], read_int32(L, v[9], 1, 100000, "", &def->solver_iterations));
+    WITH_KEY(L, status, "newton_tolerance", v[10], read_tolerance(L, v[10], &def->newton_tolerance));
+    WITH_KEY(L, status, "newton_iterations", v[11], read_int32(L, v[11], 1, 1000, "", &def->newton_iterations));
     return status != DRAPE_SCENE_OK ? status : boundary_ok;
 }
 

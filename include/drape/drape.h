@@ -170,7 +170,11 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_VELOCITY_RANGE, 102, "a velocity exceeds DRAPE_MAX_VELOCITY") \
     X(DRAPE_MESSAGE_ACCELERATION_RANGE, 103, "gravity exceeds DRAPE_MAX_ACCELERATION") \
     X(DRAPE_MESSAGE_FORCE_RANGE, 104, "a point force exceeds DRAPE_MAX_FORCE") \
-    X(DRAPE_MESSAGE_OVERFLOW, 105, "the answer would not be finite in drape_real; nothing was written")
+    X(DRAPE_MESSAGE_OVERFLOW, 105, "the answer would not be finite in drape_real; nothing was written") \
+    X(DRAPE_MESSAGE_IMPLICIT_UNCONVERGED, 51, "an implicit step stopped before Newton reached newton_tolerance (counted in unconverged_steps)") \
+    X(DRAPE_MESSAGE_SEMI_IMPLICIT_UNCONVERGED, 52, "a semi-implicit substep stopped before CG reached solver_tolerance (counted in unconverged_steps)") \
+    X(DRAPE_MESSAGE_NEWTON_TOLERANCE, 53, "newton_tolerance must lie in (0, 1)") \
+    X(DRAPE_MESSAGE_NEWTON_ITERATIONS, 54, "newton_iterations must be between 1 and 1000")
 
 /// The id of each message of DRAPE_MESSAGES.
 #define DRAPE_MESSAGE_ENUM_ENTRY(id, number, text) id = number,
@@ -234,6 +238,9 @@ typedef void drape_finish_task_fn(void* token, void* user);
 #define DRAPE_INTEGRATOR_EULER 0  ///< the paper's eqs. 17-19: v += a dt, then r += v dt
 #define DRAPE_INTEGRATOR_VERLET 1 ///< the paper's eq. 20, started second order
 #define DRAPE_INTEGRATOR_SEMI_IMPLICIT 2 ///< Wu and Melo's: the stiffness linear in r(t + dt) implicit, solved by CG
+/// Backward Euler of the whole model by Newton with a line search and multigrid-preconditioned CG;
+/// stable at a frame step with stiff material (docs/implicit.md). (Added in 0.4.)
+#define DRAPE_INTEGRATOR_IMPLICIT 3
 
 /// Phases of a custom effect's callback within each substep.
 #define DRAPE_EFFECT_PHASE_FORCES 0    ///< after the built-in forces: add to fx, fy, fz
@@ -296,18 +303,21 @@ typedef struct drape_surface_def {
     drape_real axis2[3];    ///< unit direction of x2 (l)
     drape_material material;
     int32_t boundary;       ///< DRAPE_BOUNDARY_INWARD (default) or DRAPE_BOUNDARY_ZEROED
-    int32_t integrator;     ///< DRAPE_INTEGRATOR_EULER (default), DRAPE_INTEGRATOR_VERLET or DRAPE_INTEGRATOR_SEMI_IMPLICIT
+    int32_t integrator;     ///< DRAPE_INTEGRATOR_EULER (default), _VERLET, _SEMI_IMPLICIT or _IMPLICIT
     int32_t substeps;       ///< whole substeps per world step, >= 1 (default 1), or DRAPE_SUBSTEPS_AUTO
     int32_t max_substeps;   ///< ceiling for "auto" and for the guard's retries (default 64)
     drape_real max_speed;   ///< optional speed clamp for every node in m/s; 0 (default) turns it off
     drape_real sleep_speed; ///< a surface whose nodes all stay below this speed (m/s) for DRAPE_SLEEP_STEPS steps, with
                             ///< no constraint about to start or end, sleeps until something changes; 0 never sleeps
-    drape_real solver_tolerance; ///< semi-implicit only: CG stops at this relative residual, in (0, 1) (default 1e-4)
-    int32_t solver_iterations;   ///< semi-implicit only: CG iterations at most per substep, >= 1 (default 50)
+    drape_real solver_tolerance; ///< semi-implicit and implicit: CG stops at this relative residual, in (0, 1) (default 1e-4)
+    int32_t solver_iterations;   ///< semi-implicit: CG iterations at most per substep; implicit: per Newton step (default 50)
     drape_effect_fn* effect; ///< optional custom effect, called each substep
     void* effect_user;      ///< passed to effect
     void* user_data;        ///< yours; returned by drape_surface_get_info
     uint32_t internal_value; ///< set by drape_default_surface_def(); do not touch
+    /* 0.4 */
+    drape_real newton_tolerance; ///< implicit only: Newton stops when |grad| <= this times its scale, in (0, 1) (default 1e-2)
+    int32_t newton_iterations;   ///< implicit only: Newton steps at most per substep, 1 to 1000 (default 10)
 } drape_surface_def;
 
 /// A pin: holds one node at its rest position (or at target) during iterations [from, until).
@@ -360,10 +370,14 @@ typedef struct drape_surface_info {
     int64_t iteration;      ///< world steps this surface has taken
     drape_real spacing[2];  ///< h1, h2 in metres
     void* user_data;
-    int32_t solver_iterations; ///< semi-implicit: CG iterations of the last substep (0 for the explicit schemes)
-    drape_real solver_residual; ///< semi-implicit: relative residual CG reached in the last substep
+    int32_t solver_iterations; ///< semi-implicit: CG iterations of the last substep; implicit: summed over its Newton steps
+    drape_real solver_residual; ///< semi-implicit and implicit: relative residual CG reached in its last solve
     double origin[3];       ///< the surface's local frame in world coordinates: the core steps positions relative to
                             ///< it, so that a cloth far from the world origin behaves as at the origin (0.3)
+    /* 0.4 */
+    int32_t newton_iterations;  ///< implicit: Newton steps of the last substep
+    drape_real newton_residual; ///< implicit: decrement / scale reached in the last substep (docs/implicit.md)
+    int32_t unconverged_steps;  ///< substeps whose solver stopped short of its tolerance, since creation (logged)
 } drape_surface_info;
 
 /// Energies of a surface in joules: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).

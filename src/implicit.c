@@ -1,0 +1,963 @@
+/* The implicit integrator (DESIGN.md section 8; docs/implicit.md).
+ *
+ * Backward Euler of a conservative system is the minimisation over x = r(t + h) of the
+ * incremental potential
+ *     P(x) = |x - x_n - h v_n|_M^2 / (2 h^2) + E(x) - f_ext . (x - x_n)
+ *            + gamma A |x - x_n|^2 / (2 h) + nu A (n_t . (x - x_n - h u))^2 / (2 h),
+ * whose gradient set to zero is M (v - v_n) / h = f_int(x) + f_ext - C v + fluid(v), v = (x - x_n) / h:
+ * damping enters as a Rayleigh-like dissipation, the fluid with the normals n_t of the state at
+ * t (so it stays a potential), f_ext is gravity, the point forces and the custom effect's forces
+ * at t; held nodes sit at their targets and drop out. Newton steps on the exact gradient (the
+ * force passes of src/model.c) solve H dx = -grad P with the positive-definite part of the
+ * Hessian (Gauss-Newton: metric terms J^T (2 A Phi) J with their tension part where a strain is
+ * positive and the compression part dropped; curvature with the normal frozen, 2 A Psi n n^T on
+ * the second differences; the coupling left out), which makes dx a descent direction; a
+ * backtracking line search on P accepts only steps that lower it, so a step can never gain
+ * energy from the solver. The linear system, scaled by h^2, is
+ *     (M + h C + h^2 K + h nu A n n^T) dx = -h^2 grad P,
+ * solved by conjugate gradients preconditioned with one V-cycle of geometric multigrid on the
+ * regular grid (rediscretised coarse levels, damped block-Jacobi smoothing, bilinear transfer),
+ * whose iteration count does not grow with the grid (measured against block-Jacobi PCG in
+ * docs/implicit.md, which needs 3 to 6 times the iterations at 100 x 100 and more as the
+ * grid grows). Newton stops when |grad P| falls below newton_tolerance times the largest of the
+ * initial gradient, the external load and the momentum term |M v_n| / h; CG when its relative
+ * residual falls below solver_tolerance (an inexact Newton: a loose CG solve still gives a
+ * descent direction). The iterate starts from x_n + h v_n, the previous step's velocity (a
+ * warm start: at steady state the first gradient is already small). */
+#include "implicit.h"
+
+#include "constraints.h"
+#include "effects.h"
+#include "geometry.h"
+#include "integrators.h"
+#include "log.h"
+#include "model.h"
+#include "stability.h"
+
+#include <math.h>
+#include <string.h>
+
+/* Smoothing of the V-cycle: damped block Jacobi, NU sweeps before and after the coarse
+ * correction (the same both sides, so the preconditioner is symmetric as CG needs), OMEGA below
+ * 2 / lambda_max(D^-1 A) for the grid's 13-point stencils; the coarsest level takes more sweeps. */
+#define MG_OMEGA ((drape_real)0.6)
+#define MG_NU 2
+#define MG_COARSEST_SWEEPS 16
+/* A level is coarsened further while both of its sides have at least this many nodes. */
+#define MG_MIN_SIDE 5
+/* Line search: halvings at most, and the Armijo fraction of the predicted decrease. */
+#define LS_HALVINGS 10
+#define LS_ARMIJO 1e-4
+
+#ifndef DRAPE_IMPLICIT_PRECONDITIONER
+#define DRAPE_IMPLICIT_PRECONDITIONER 1 /* 1: multigrid V-cycle; 0: block Jacobi (for measurements) */
+#endif
+
+/* ---- layout ---- */
+
+static int32_t coarse_side(int32_t m) { return (m + 2) / 2; }
+
+static int32_t level_dims(int32_t m, int32_t n, int32_t dims[][2])
+{
+    int32_t count = 0;
+    dims[count][0] = m;
+    dims[count][1] = n;
+    count += 1;
+    while (count < IMPLICIT_MAX_LEVELS && m >= MG_MIN_SIDE && n >= MG_MIN_SIDE) {
+        m = coarse_side(m);
+        n = coarse_side(n);
+        dims[count][0] = m;
+        dims[count][1] = n;
+        count += 1;
+    }
+    return count;
+}
+
+#define LEVEL_NODE_ARRAYS 29 /* a1 a2 nn (9), t1 t2, diag, fluid, free, inv_block (6), u b r (9) */
+#define LEVEL_EDGE_ARRAYS 6
+#define FINE_EXTRA_ARRAYS 12 /* xk, fext, grad, ap */
+
+static size_t reals_bytes(int32_t count) { return memory_align(sizeof(drape_real) * (size_t)count); }
+
+size_t drape_implicit_bytes(int32_t m, int32_t n)
+{
+    int32_t dims[IMPLICIT_MAX_LEVELS][2];
+    const int32_t levels = level_dims(m, n, dims);
+    size_t bytes = memory_align(sizeof(implicit_state)) + FINE_EXTRA_ARRAYS * reals_bytes(m * n);
+    for (int32_t L = 0; L < levels; ++L) {
+        bytes += LEVEL_NODE_ARRAYS * reals_bytes(dims[L][0] * dims[L][1]);
+        if (L > 0) bytes += 3 * reals_bytes(dims[L][0]) + 3 * reals_bytes(dims[L][1]);
+    }
+    return bytes;
+}
+
+/* Level L + 1 has at most (m / 2 + 1)(n / 2 + 1) <= 0.49 m n nodes when m, n >= 5, so all the
+ * coarse levels together hold fewer nodes than the fine one: with 3 m + 3 n <= 2 m n reals of
+ * edges per level, 29 + 29 + 12 + 2 reals a node bound the arrays, and each array rounds up by
+ * less than MEMORY_ALIGN. */
+size_t drape_implicit_bytes_fixed(void)
+{
+    return memory_align(sizeof(implicit_state)) +
+           (size_t)(FINE_EXTRA_ARRAYS + IMPLICIT_MAX_LEVELS * (LEVEL_NODE_ARRAYS + LEVEL_EDGE_ARRAYS)) * MEMORY_ALIGN;
+}
+
+size_t drape_implicit_bytes_per_node(void)
+{
+    return sizeof(drape_real) * (size_t)(2 * LEVEL_NODE_ARRAYS + FINE_EXTRA_ARRAYS + 2);
+}
+
+size_t drape_implicit_layout(surface* s, unsigned char* cursor)
+{
+    unsigned char* start = cursor;
+    implicit_state* st = (implicit_state*)(void*)cursor;
+    cursor += memory_align(sizeof(implicit_state));
+    int32_t dims[IMPLICIT_MAX_LEVELS][2];
+    st->level_count = level_dims(s->m, s->n, dims);
+#define TAKE(field, count) (field = (drape_real*)(void*)cursor, cursor += reals_bytes(count))
+    for (int a = 0; a < 3; ++a) {
+        TAKE(st->xk[a], s->count);
+        TAKE(st->fext[a], s->count);
+        TAKE(st->grad[a], s->count);
+        TAKE(st->ap[a], s->count);
+    }
+    for (int32_t L = 0; L < st->level_count; ++L) {
+        implicit_level* lv = &st->level[L];
+        lv->m = dims[L][0];
+        lv->n = dims[L][1];
+        lv->count = lv->m * lv->n;
+        const int32_t c = lv->count;
+        for (int a = 0; a < 3; ++a) {
+            TAKE(lv->a1[a], c);
+            TAKE(lv->a2[a], c);
+            TAKE(lv->nn[a], c);
+            TAKE(lv->u[a], c);
+            TAKE(lv->b[a], c);
+            TAKE(lv->r[a], c);
+        }
+        TAKE(lv->t1, c);
+        TAKE(lv->t2, c);
+        TAKE(lv->diag, c);
+        TAKE(lv->fluid, c);
+        TAKE(lv->free, c);
+        for (int a = 0; a < 6; ++a) TAKE(lv->inv_block[a], c);
+        if (L == 0) {
+            lv->area1 = s->area1;
+            lv->area2 = s->area2;
+            lv->w1 = s->w1;
+            lv->w2 = s->w2;
+            lv->w11 = s->w11;
+            lv->w22 = s->w22;
+        } else {
+            TAKE(lv->area1, lv->m);
+            TAKE(lv->w1, lv->m);
+            TAKE(lv->w11, lv->m);
+            TAKE(lv->area2, lv->n);
+            TAKE(lv->w2, lv->n);
+            TAKE(lv->w22, lv->n);
+        }
+    }
+#undef TAKE
+    s->implicit = st;
+    return (size_t)(cursor - start);
+}
+
+void drape_implicit_init(surface* s)
+{
+    implicit_state* st = s->implicit;
+    for (int32_t L = 0; L < st->level_count; ++L) {
+        implicit_level* lv = &st->level[L];
+        if (L == 0) {
+            lv->inv_h1 = s->inv_h1;
+            lv->inv_h2 = s->inv_h2;
+            continue;
+        }
+        /* The coarse spacing spans the same length in fewer intervals. */
+        const drape_real h1 = s->h1 * (drape_real)(s->m - 1) / (drape_real)(lv->m - 1);
+        const drape_real h2 = s->h2 * (drape_real)(s->n - 1) / (drape_real)(lv->n - 1);
+        lv->inv_h1 = 1 / h1;
+        lv->inv_h2 = 1 / h2;
+        const int zeroed = s->boundary == DRAPE_BOUNDARY_ZEROED;
+        for (int32_t k = 0; k < lv->m; ++k) {
+            const int border = k == 0 || k == lv->m - 1;
+            lv->area1[k] = border ? h1 / 2 : h1;
+            lv->w1[k] = (zeroed && k == lv->m - 1) ? 0 : 1;
+            lv->w11[k] = (zeroed && border) ? 0 : 1;
+        }
+        for (int32_t l = 0; l < lv->n; ++l) {
+            const int border = l == 0 || l == lv->n - 1;
+            lv->area2[l] = border ? h2 / 2 : h2;
+            lv->w2[l] = (zeroed && l == lv->n - 1) ? 0 : 1;
+            lv->w22[l] = (zeroed && border) ? 0 : 1;
+        }
+    }
+}
+
+/* ---- the level operator ---- */
+
+typedef struct node_stencil {
+    int32_t row, rq, rd, p, c;
+    drape_real e1, e2, e11, e22, e12, area;
+} node_stencil;
+
+static inline void stencil_at(const implicit_level* lv, int32_t k, int32_t l, node_stencil* st)
+{
+    const int32_t m = lv->m, n = lv->n;
+    const int32_t q = l < n - 1 ? l : n - 2, d = clamp_index(l, 1, n - 2);
+    st->row = m * l;
+    st->rq = m * q;
+    st->rd = m * d;
+    st->p = k < m - 1 ? k : m - 2;
+    st->c = clamp_index(k, 1, m - 2);
+    st->e1 = lv->inv_h1 * lv->w1[k];
+    st->e2 = lv->inv_h2 * lv->w2[l];
+    st->e11 = lv->inv_h1 * lv->inv_h1 * lv->w11[k];
+    st->e22 = lv->inv_h2 * lv->inv_h2 * lv->w22[l];
+    st->e12 = st->e1 * st->e2;
+    st->area = lv->area1[k] * lv->area2[l];
+}
+
+/* out = K u on a level (K: the Gauss-Newton stiffness with the level's frozen coefficients),
+ * scattered node term by node term in a fixed order. */
+static void level_stiffness(const implicit_level* lv, const surface_coefficients* co, int curvature,
+                            const drape_real* const u[3], drape_real* const out[3])
+{
+    const int32_t m = lv->m, n = lv->n;
+    for (int a = 0; a < 3; ++a) memset(out[a], 0, sizeof(drape_real) * (size_t)lv->count);
+    for (int32_t l = 0; l < n; ++l) {
+        for (int32_t k = 0; k < m; ++k) {
+            node_stencil st;
+            stencil_at(lv, k, l, &st);
+            const int32_t i = k + m * l, p = st.p, c = st.c;
+            drape_real d1[3], d2[3], a1[3], a2[3];
+            for (int a = 0; a < 3; ++a) {
+                const drape_real* v = u[a];
+                d1[a] = (v[p + 1 + st.row] - v[p + st.row]) * st.e1;
+                d2[a] = (v[k + st.rq + m] - v[k + st.rq]) * st.e2;
+                a1[a] = lv->a1[a][i];
+                a2[a] = lv->a2[a][i];
+            }
+            const drape_real A = st.area;
+            const drape_real s0 = 4 * A * co->phi[0] * dot3(a1, d1);
+            const drape_real s1 = 2 * A * co->phi[1] * (dot3(a1, d2) + dot3(a2, d1));
+            const drape_real s2 = 4 * A * co->phi[2] * dot3(a2, d2);
+            const drape_real t1 = A * lv->t1[i], t2 = A * lv->t2[i];
+            for (int a = 0; a < 3; ++a) {
+                const drape_real g1 = (2 * s0 * a1[a] + s1 * a2[a] + t1 * d1[a]) * st.e1;
+                const drape_real g2 = (s1 * a1[a] + 2 * s2 * a2[a] + t2 * d2[a]) * st.e2;
+                drape_real* o = out[a];
+                o[p + 1 + st.row] += g1;
+                o[p + st.row] -= g1;
+                o[k + st.rq + m] += g2;
+                o[k + st.rq] -= g2;
+            }
+            if (!curvature) continue;
+            const drape_real nrm[3] = {lv->nn[0][i], lv->nn[1][i], lv->nn[2][i]};
+            drape_real b11 = 0, b12 = 0, b22 = 0;
+            for (int a = 0; a < 3; ++a) {
+                const drape_real* v = u[a];
+                b11 += nrm[a] * (v[c + 1 + st.row] - 2 * v[c + st.row] + v[c - 1 + st.row]);
+                b22 += nrm[a] * (v[k + st.rd + m] - 2 * v[k + st.rd] + v[k + st.rd - m]);
+                b12 += nrm[a] * (v[p + 1 + st.rq + m] - v[p + 1 + st.rq] - v[p + st.rq + m] + v[p + st.rq]);
+            }
+            b11 *= 2 * A * co->psi[0] * st.e11 * st.e11;
+            b22 *= 2 * A * co->psi[2] * st.e22 * st.e22;
+            b12 *= 2 * A * co->psi[1] * st.e12 * st.e12;
+            for (int a = 0; a < 3; ++a) {
+                drape_real* o = out[a];
+                const drape_real x11 = b11 * nrm[a], x22 = b22 * nrm[a], x12 = b12 * nrm[a];
+                o[c + 1 + st.row] += x11;
+                o[c + st.row] -= 2 * x11;
+                o[c - 1 + st.row] += x11;
+                o[k + st.rd + m] += x22;
+                o[k + st.rd] -= 2 * x22;
+                o[k + st.rd - m] += x22;
+                o[p + 1 + st.rq + m] += x12;
+                o[p + 1 + st.rq] -= x12;
+                o[p + st.rq + m] -= x12;
+                o[p + st.rq] += x12;
+            }
+        }
+    }
+}
+
+/* out = A u = D u + h^2 K u + h nu A n (n . u), zero on held nodes. */
+static void level_apply(const implicit_level* lv, const surface_coefficients* co, int curvature, drape_real h,
+                        const drape_real* const u[3], drape_real* const out[3])
+{
+    level_stiffness(lv, co, curvature, u, out);
+    const drape_real h2 = h * h;
+    for (int32_t i = 0; i < lv->count; ++i) {
+        const drape_real nu = lv->nn[0][i] * u[0][i] + lv->nn[1][i] * u[1][i] + lv->nn[2][i] * u[2][i];
+        const drape_real f = lv->fluid[i] * nu, keep = lv->free[i];
+        for (int a = 0; a < 3; ++a) out[a][i] = keep * (lv->diag[i] * u[a][i] + h2 * out[a][i] + f * lv->nn[a][i]);
+    }
+}
+
+/* Adds c * outer(x, y) (symmetric part, as 6 entries) to a block. */
+static inline void block_add(drape_real* blk, drape_real c, const drape_real* x, const drape_real* y)
+{
+    blk[0] += c * x[0] * y[0];
+    blk[1] += c * (x[0] * y[1] + x[1] * y[0]) / 2;
+    blk[2] += c * (x[0] * y[2] + x[2] * y[0]) / 2;
+    blk[3] += c * x[1] * y[1];
+    blk[4] += c * (x[1] * y[2] + x[2] * y[1]) / 2;
+    blk[5] += c * x[2] * y[2];
+}
+
+static inline void block_scatter(const implicit_level* lv, int32_t j, const drape_real* blk, drape_real scale)
+{
+    for (int e = 0; e < 6; ++e) lv->inv_block[e][j] += scale * blk[e];
+}
+
+/* The 3x3 diagonal blocks of A, inverted in place (0 on held nodes). */
+static void level_blocks(const implicit_level* lv, const surface_coefficients* co, int curvature, drape_real h)
+{
+    const int32_t m = lv->m, n = lv->n;
+    for (int e = 0; e < 6; ++e) memset(lv->inv_block[e], 0, sizeof(drape_real) * (size_t)lv->count);
+    const drape_real h2 = h * h;
+    for (int32_t l = 0; l < n; ++l) {
+        for (int32_t k = 0; k < m; ++k) {
+            node_stencil st;
+            stencil_at(lv, k, l, &st);
+            const int32_t i = k + m * l, p = st.p, c = st.c;
+            const drape_real A = st.area;
+            const drape_real a1[3] = {lv->a1[0][i], lv->a1[1][i], lv->a1[2][i]};
+            const drape_real a2[3] = {lv->a2[0][i], lv->a2[1][i], lv->a2[2][i]};
+            const drape_real ident[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+            drape_real h11[6] = {0, 0, 0, 0, 0, 0}, h22[6] = {0, 0, 0, 0, 0, 0}, h12[6] = {0, 0, 0, 0, 0, 0};
+            block_add(h11, 8 * A * co->phi[0], a1, a1);
+            block_add(h11, 2 * A * co->phi[1], a2, a2);
+            block_add(h22, 2 * A * co->phi[1], a1, a1);
+            block_add(h22, 8 * A * co->phi[2], a2, a2);
+            for (int a = 0; a < 3; ++a) {
+                block_add(h11, A * lv->t1[i], ident[a], ident[a]);
+                block_add(h22, A * lv->t2[i], ident[a], ident[a]);
+            }
+            /* H12 + H21 = 2 A Phi12 (a2 a1^T + a1 a2^T) */
+            block_add(h12, 4 * A * co->phi[1], a1, a2);
+            const drape_real e1s = st.e1 * st.e1, e2s = st.e2 * st.e2;
+            /* D1 touches [p] and [p + 1] of row l, D2 [k] of rows q and q + 1; the node itself is in both. */
+            block_scatter(lv, p + st.row, h11, e1s);
+            block_scatter(lv, p + 1 + st.row, h11, e1s);
+            block_scatter(lv, k + st.rq, h22, e2s);
+            block_scatter(lv, k + st.rq + m, h22, e2s);
+            const drape_real c1 = (p == k) ? -st.e1 : st.e1, c2 = (k + st.rq == i) ? -st.e2 : st.e2;
+            block_scatter(lv, i, h12, c1 * c2);
+            if (!curvature) continue;
+            const drape_real nrm[3] = {lv->nn[0][i], lv->nn[1][i], lv->nn[2][i]};
+            drape_real nn[6] = {0, 0, 0, 0, 0, 0};
+            block_add(nn, 2 * A, nrm, nrm);
+            const drape_real w11 = co->psi[0] * st.e11 * st.e11, w22 = co->psi[2] * st.e22 * st.e22;
+            const drape_real w12 = co->psi[1] * st.e12 * st.e12;
+            block_scatter(lv, c - 1 + st.row, nn, w11);
+            block_scatter(lv, c + st.row, nn, 4 * w11);
+            block_scatter(lv, c + 1 + st.row, nn, w11);
+            block_scatter(lv, k + st.rd - m, nn, w22);
+            block_scatter(lv, k + st.rd, nn, 4 * w22);
+            block_scatter(lv, k + st.rd + m, nn, w22);
+            block_scatter(lv, p + st.rq, nn, w12);
+            block_scatter(lv, p + 1 + st.rq, nn, w12);
+            block_scatter(lv, p + st.rq + m, nn, w12);
+            block_scatter(lv, p + 1 + st.rq + m, nn, w12);
+        }
+    }
+    for (int32_t i = 0; i < lv->count; ++i) {
+        double b[6];
+        for (int e = 0; e < 6; ++e) b[e] = (double)h2 * (double)lv->inv_block[e][i];
+        const double nrm[3] = {(double)lv->nn[0][i], (double)lv->nn[1][i], (double)lv->nn[2][i]};
+        const double fl = (double)lv->fluid[i], dg = (double)lv->diag[i];
+        b[0] += dg + fl * nrm[0] * nrm[0];
+        b[1] += fl * nrm[0] * nrm[1];
+        b[2] += fl * nrm[0] * nrm[2];
+        b[3] += dg + fl * nrm[1] * nrm[1];
+        b[4] += fl * nrm[1] * nrm[2];
+        b[5] += dg + fl * nrm[2] * nrm[2];
+        /* Inverse of the symmetric [[b0 b1 b2] [b1 b3 b4] [b2 b4 b5]] by cofactors. */
+        const double c0 = b[3] * b[5] - b[4] * b[4], c1 = b[2] * b[4] - b[1] * b[5], c2 = b[1] * b[4] - b[2] * b[3];
+        const double det = b[0] * c0 + b[1] * c1 + b[2] * c2;
+        const double inv = (lv->free[i] != 0 && det > 0) ? 1 / det : 0;
+        lv->inv_block[0][i] = (drape_real)(c0 * inv);
+        lv->inv_block[1][i] = (drape_real)(c1 * inv);
+        lv->inv_block[2][i] = (drape_real)(c2 * inv);
+        lv->inv_block[3][i] = (drape_real)((b[0] * b[5] - b[2] * b[2]) * inv);
+        lv->inv_block[4][i] = (drape_real)((b[1] * b[2] - b[0] * b[4]) * inv);
+        lv->inv_block[5][i] = (drape_real)((b[0] * b[3] - b[1] * b[1]) * inv);
+    }
+}
+
+/* u += omega B^-1 r (block Jacobi), or u = omega B^-1 r when assign. */
+static void jacobi(const implicit_level* lv, drape_real omega, const drape_real* const r[3], drape_real* const u[3], int assign)
+{
+    const drape_real* const* B = (const drape_real* const*)lv->inv_block;
+    for (int32_t i = 0; i < lv->count; ++i) {
+        const drape_real x = r[0][i], y = r[1][i], z = r[2][i];
+        const drape_real ux = omega * (B[0][i] * x + B[1][i] * y + B[2][i] * z);
+        const drape_real uy = omega * (B[1][i] * x + B[3][i] * y + B[4][i] * z);
+        const drape_real uz = omega * (B[2][i] * x + B[4][i] * y + B[5][i] * z);
+        if (assign) {
+            u[0][i] = ux;
+            u[1][i] = uy;
+            u[2][i] = uz;
+        } else {
+            u[0][i] += ux;
+            u[1][i] += uy;
+            u[2][i] += uz;
+        }
+    }
+}
+
+/* ---- transfer between levels: bilinear prolongation P, restriction P^T ---- */
+
+/* Coarse neighbours of fine index k on a side of m fine, mc coarse nodes, with weights. */
+static inline int32_t parents(int32_t k, int32_t m, int32_t mc, int32_t* K, drape_real* w)
+{
+    if (k == m - 1) {
+        K[0] = mc - 1;
+        w[0] = 1;
+        return 1;
+    }
+    if ((k & 1) == 0) {
+        K[0] = k / 2;
+        w[0] = 1;
+        return 1;
+    }
+    K[0] = k / 2;
+    K[1] = k / 2 + 1;
+    w[0] = w[1] = (drape_real)0.5;
+    return 2;
+}
+
+/* coarse = P^T fine (the fine values taken on free fine nodes only). */
+static void restrict_vectors(const implicit_level* fine, const implicit_level* coarse, const drape_real* const f[],
+                             drape_real* const c[], int vectors)
+{
+    for (int a = 0; a < vectors; ++a) memset(c[a], 0, sizeof(drape_real) * (size_t)coarse->count);
+    for (int32_t l = 0; l < fine->n; ++l) {
+        int32_t L[2];
+        drape_real wl[2];
+        const int32_t nl = parents(l, fine->n, coarse->n, L, wl);
+        for (int32_t k = 0; k < fine->m; ++k) {
+            int32_t K[2];
+            drape_real wk[2];
+            const int32_t nk = parents(k, fine->m, coarse->m, K, wk);
+            const int32_t i = k + fine->m * l;
+            for (int32_t b = 0; b < nl; ++b)
+                for (int32_t a = 0; a < nk; ++a) {
+                    const int32_t j = K[a] + coarse->m * L[b];
+                    const drape_real w = wk[a] * wl[b] * fine->free[i];
+                    for (int v = 0; v < vectors; ++v) c[v][j] += w * f[v][i];
+                }
+        }
+    }
+}
+
+/* fine += P coarse on free fine nodes. */
+static void prolong_add(const implicit_level* fine, const implicit_level* coarse, const drape_real* const c[3],
+                        drape_real* const f[3])
+{
+    for (int32_t l = 0; l < fine->n; ++l) {
+        int32_t L[2];
+        drape_real wl[2];
+        const int32_t nl = parents(l, fine->n, coarse->n, L, wl);
+        for (int32_t k = 0; k < fine->m; ++k) {
+            int32_t K[2];
+            drape_real wk[2];
+            const int32_t nk = parents(k, fine->m, coarse->m, K, wk);
+            const int32_t i = k + fine->m * l;
+            drape_real sum[3] = {0, 0, 0};
+            for (int32_t b = 0; b < nl; ++b)
+                for (int32_t a = 0; a < nk; ++a) {
+                    const int32_t j = K[a] + coarse->m * L[b];
+                    const drape_real w = wk[a] * wl[b];
+                    for (int v = 0; v < 3; ++v) sum[v] += w * c[v][j];
+                }
+            for (int v = 0; v < 3; ++v) f[v][i] += fine->free[i] * sum[v];
+        }
+    }
+}
+
+/* The coarse level's coefficients from the fine one's: tangents, normals and tensions taken at
+ * the coincident fine node, masses, damping and fluid weights restricted (P^T, so that the coarse
+ * operator has the fine one's scaling), and a coarse node held where a fine node that maps to it
+ * with weight 1 or 1/2 is held. */
+static void coarsen(const implicit_level* fine, implicit_level* coarse)
+{
+    for (int32_t L = 0; L < coarse->n; ++L) {
+        const int32_t l = L == coarse->n - 1 ? fine->n - 1 : 2 * L;
+        for (int32_t K = 0; K < coarse->m; ++K) {
+            const int32_t k = K == coarse->m - 1 ? fine->m - 1 : 2 * K;
+            const int32_t i = k + fine->m * l, j = K + coarse->m * L;
+            for (int a = 0; a < 3; ++a) {
+                coarse->a1[a][j] = fine->a1[a][i];
+                coarse->a2[a][j] = fine->a2[a][i];
+                coarse->nn[a][j] = fine->nn[a][i];
+            }
+            coarse->t1[j] = fine->t1[i];
+            coarse->t2[j] = fine->t2[i];
+        }
+    }
+    const drape_real* const f[2] = {fine->diag, fine->fluid};
+    drape_real* const c[2] = {coarse->diag, coarse->fluid};
+    restrict_vectors(fine, coarse, f, c, 2);
+    for (int32_t j = 0; j < coarse->count; ++j) coarse->free[j] = 1;
+    for (int32_t l = 0; l < fine->n; ++l) {
+        int32_t Ls[2];
+        drape_real wl[2];
+        const int32_t nl = parents(l, fine->n, coarse->n, Ls, wl);
+        for (int32_t k = 0; k < fine->m; ++k) {
+            if (fine->free[k + fine->m * l] != 0) continue;
+            int32_t Ks[2];
+            drape_real wk[2];
+            const int32_t nk = parents(k, fine->m, coarse->m, Ks, wk);
+            for (int32_t b = 0; b < nl; ++b)
+                for (int32_t a = 0; a < nk; ++a)
+                    if (wk[a] * wl[b] >= (drape_real)0.5) coarse->free[Ks[a] + coarse->m * Ls[b]] = 0;
+        }
+    }
+}
+
+/* u = V-cycle(b) on level L and below. */
+static void vcycle(const implicit_state* st, int32_t L, const surface_coefficients* co, int curvature, drape_real h)
+{
+    const implicit_level* lv = &st->level[L];
+    drape_real* const* u = lv->u;
+    drape_real* const* b = lv->b;
+    drape_real* const* r = lv->r;
+    const int coarsest = L == st->level_count - 1;
+    const int sweeps = coarsest ? MG_COARSEST_SWEEPS : MG_NU;
+    jacobi(lv, MG_OMEGA, (const drape_real* const*)b, u, 1);
+    for (int sweep = 1; sweep < sweeps; ++sweep) {
+        level_apply(lv, co, curvature, h, (const drape_real* const*)u, r);
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < lv->count; ++i) r[a][i] = b[a][i] - r[a][i];
+        jacobi(lv, MG_OMEGA, (const drape_real* const*)r, u, 0);
+    }
+    if (coarsest) return;
+    level_apply(lv, co, curvature, h, (const drape_real* const*)u, r);
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < lv->count; ++i) r[a][i] = b[a][i] - r[a][i];
+    const implicit_level* cl = &st->level[L + 1];
+    restrict_vectors(lv, cl, (const drape_real* const*)r, cl->b, 3);
+    vcycle(st, L + 1, co, curvature, h);
+    prolong_add(lv, cl, (const drape_real* const*)cl->u, u);
+    for (int sweep = 0; sweep < sweeps; ++sweep) {
+        level_apply(lv, co, curvature, h, (const drape_real* const*)u, r);
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < lv->count; ++i) r[a][i] = b[a][i] - r[a][i];
+        jacobi(lv, MG_OMEGA, (const drape_real* const*)r, u, 0);
+    }
+}
+
+/* z = preconditioner(r) for the fine level; r is level 0's b. */
+static void precondition(const implicit_state* st, const surface_coefficients* co, int curvature, drape_real h)
+{
+    if (DRAPE_IMPLICIT_PRECONDITIONER == 0 || st->level_count < 2) {
+        jacobi(&st->level[0], 1, (const drape_real* const*)st->level[0].b, st->level[0].u, 1);
+        return;
+    }
+    vcycle(st, 0, co, curvature, h);
+}
+
+/* ---- freezing the Newton system at the current iterate ---- */
+
+static void freeze_fine(const surface* s, implicit_level* lv)
+{
+    const int32_t m = s->m, n = s->n;
+    const surface_coefficients* co = &s->coefficients;
+    const drape_real* const r[3] = {s->x, s->y, s->z};
+    for (int32_t l = 0; l < n; ++l) {
+        const int32_t q = l < n - 1 ? l : n - 2, d = clamp_index(l, 1, n - 2);
+        for (int32_t k = 0; k < m; ++k) {
+            const int32_t p = k < m - 1 ? k : m - 2, c = clamp_index(k, 1, m - 2);
+            const int32_t i = k + m * l;
+            geometry g;
+            differences(s, r, k, l, p, q, c, d, &g);
+            drape_real normal[3], inv_length;
+            const int ok = unit_normal(&g, s->g0[0][i] * s->g0[2][i], normal, &inv_length);
+            const drape_real eps0 = dot3(g.a1, g.a1) - s->g0[0][i], eps2 = dot3(g.a2, g.a2) - s->g0[2][i];
+            lv->t1[i] = eps0 > 0 ? 4 * co->phi[0] * eps0 : 0;
+            lv->t2[i] = eps2 > 0 ? 4 * co->phi[2] * eps2 : 0;
+            for (int a = 0; a < 3; ++a) {
+                lv->a1[a][i] = g.a1[a];
+                lv->a2[a][i] = g.a2[a];
+                lv->nn[a][i] = ok ? normal[a] : 0;
+            }
+        }
+    }
+}
+
+/* Held nodes: 0 in free, from the active pins. */
+static void mark_held(const drape_world* world, const surface* s, uint32_t effects, implicit_level* lv)
+{
+    for (int32_t i = 0; i < s->count; ++i) lv->free[i] = 1;
+    if (!(effects & EFFECT_PINS)) return;
+    for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
+         c = drape_constraints_next(&world->constraints, c))
+        if (drape_constraint_active(c, s->iteration)) lv->free[c->node] = 0;
+}
+
+/* ---- the force passes, over the row bands ---- */
+
+typedef struct implicit_work {
+    drape_world* world;
+    surface* s;
+    uint32_t effects, flags;
+    int save;
+} implicit_work;
+
+static void band_rows(const surface* s, int32_t b, int32_t* r0, int32_t* r1)
+{
+    *r0 = b * SURFACE_BAND_ROWS;
+    *r1 = *r0 + SURFACE_BAND_ROWS < s->n ? *r0 + SURFACE_BAND_ROWS : s->n;
+}
+
+static void stress_task(int32_t begin, int32_t end, uint32_t worker, void* context)
+{
+    (void)worker;
+    implicit_work* work = (implicit_work*)context;
+    surface* s = work->s;
+    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= s->band_count);
+    for (int32_t b = begin; b < end; ++b) {
+        if (work->save) {
+            drape_guard_save_band(s, b);
+            drape_guard_sum_band(s, b, 0, work->flags & MODEL_WIDE);
+        }
+        int32_t r0, r1, degenerate = 0;
+        band_rows(s, b, &r0, &r1);
+        s->band_energy[b] = drape_model_stress_rows(s, r0, r1, work->flags, &degenerate, s->band_scratch + 9 * s->m * b);
+        s->band_degenerate[b] = degenerate;
+    }
+}
+
+static void gather_task(int32_t begin, int32_t end, uint32_t worker, void* context)
+{
+    (void)worker;
+    implicit_work* work = (implicit_work*)context;
+    surface* s = work->s;
+    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= s->band_count);
+    for (int32_t b = begin; b < end; ++b) {
+        int32_t r0, r1;
+        band_rows(s, b, &r0, &r1);
+        drape_model_gather_rows(s, r0, r1, work->flags, s->band_scratch + 9 * s->m * b);
+    }
+}
+
+/* Stress pass at the positions in x, y, z: the internal energy, summed in band order. */
+static double stress_pass(implicit_work* work, int parallel, uint32_t flags)
+{
+    surface* s = work->s;
+    work->flags = flags | MODEL_ENERGY;
+    drape_integrator_run_bands(work->world, s, parallel, stress_task, work);
+    double energy = 0;
+    int32_t degenerate = 0;
+    for (int32_t b = 0; b < s->band_count; ++b) {
+        energy += s->band_energy[b];
+        degenerate += s->band_degenerate[b];
+    }
+    if (flags & (MODEL_CURVATURE | MODEL_NORMALS)) s->degenerate_nodes = degenerate;
+    work->save = 0;
+    return energy;
+}
+
+/* ---- the step ---- */
+#ifdef DRAPE_IMPLICIT_DEBUG
+#include <stdio.h>
+#define IMPLICIT_DEBUG 1
+static void implicit_debug(double potential, double trial, double slope, drape_real alpha, double e, double rest)
+{
+    fprintf(stderr, "P=%.9g trial=%.9g slope=%.4g alpha=%g E=%.6g rest=%.6g\n", potential, trial, slope, (double)alpha, e, rest);
+}
+#else
+#define IMPLICIT_DEBUG 0
+#define implicit_debug(a, b, c, d, e, f) ((void)0)
+#endif
+
+double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel,
+                            int save, double* kinetic)
+{
+    implicit_state* st = s->implicit;
+    implicit_work work;
+    work.world = world;
+    work.s = s;
+    work.effects = effects;
+    work.save = save;
+    /* The normals of the state at t: the fluid's, fixed for the step. */
+    const double internal = stress_pass(&work, parallel, flags);
+    if (save) *kinetic = drape_guard_kinetic(s);
+    const size_t bytes = sizeof(drape_real) * (size_t)s->count;
+    drape_real* const force[3] = {s->fx, s->fy, s->fz};
+    for (int a = 0; a < 3; ++a) memset(force[a], 0, bytes);
+    if (effects & EFFECT_GRAVITY) drape_effects_add_field_forces(world, s, EFFECT_GRAVITY, 0, s->n, 0);
+    if (effects & EFFECT_FORCES) drape_effects_add_point_forces(world, s, 0, s->count);
+    for (int a = 0; a < 3; ++a) {
+        memcpy(st->fext[a], force[a], bytes);
+        memset(force[a], 0, bytes);
+    }
+    (void)h;
+    return internal;
+}
+
+/* The gradient of the incremental potential at x (from the internal force in fx, fy, fz) into
+ * grad, zero on held nodes; returns P(x) - E(x) (the terms besides the internal energy). */
+static double gradient(const drape_world* world, surface* s, uint32_t effects, drape_real h, double* grad_norm2)
+{
+    implicit_state* st = s->implicit;
+    const implicit_level* lv = &st->level[0];
+    const int32_t m = s->m;
+    const drape_real* const x[3] = {s->x, s->y, s->z};
+    const drape_real* const xn[3] = {s->backup[0], s->backup[1], s->backup[2]};
+    const drape_real* const vn[3] = {s->backup[3], s->backup[4], s->backup[5]};
+    const drape_real* const f[3] = {s->fx, s->fy, s->fz};
+    const drape_real* const nt[3] = {s->nx, s->ny, s->nz};
+    const drape_real gamma = (effects & EFFECT_DAMPING) ? s->material.damping : 0;
+    const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
+    const drape_real* u = world->fluid_velocity;
+    const drape_real inv_h = 1 / h, inv_h2 = inv_h * inv_h;
+    double rest = 0, norm2 = 0;
+    for (int32_t i = 0; i < s->count; ++i) {
+        if (lv->free[i] == 0) {
+            for (int a = 0; a < 3; ++a) st->grad[a][i] = 0;
+            continue;
+        }
+        const drape_real mass = 1 / s->inv_mass[i], area = s->area1[i % m] * s->area2[i / m];
+        drape_real dx[3], di[3];
+        for (int a = 0; a < 3; ++a) {
+            dx[a] = x[a][i] - xn[a][i];
+            di[a] = dx[a] - h * vn[a][i];
+        }
+        const drape_real along = nt[0][i] * (dx[0] - h * u[0]) + nt[1][i] * (dx[1] - h * u[1]) + nt[2][i] * (dx[2] - h * u[2]);
+        double node = 0;
+        for (int a = 0; a < 3; ++a) {
+            const drape_real g = mass * inv_h2 * di[a] + gamma * area * inv_h * dx[a] + nu * area * inv_h * along * nt[a][i] -
+                                 f[a][i] - st->fext[a][i];
+            st->grad[a][i] = g;
+            norm2 += (double)g * (double)g;
+            node += 0.5 * (double)(mass * inv_h2) * (double)di[a] * (double)di[a] +
+                    0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] - (double)st->fext[a][i] * (double)dx[a];
+        }
+        node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
+        rest += node;
+    }
+    *grad_norm2 = norm2;
+    return rest;
+}
+
+/* P(x) - E(x) without the gradient (for the line search). */
+static double potential_rest(const drape_world* world, const surface* s, uint32_t effects, drape_real h)
+{
+    const implicit_level* lv = &s->implicit->level[0];
+    const int32_t m = s->m;
+    const drape_real gamma = (effects & EFFECT_DAMPING) ? s->material.damping : 0;
+    const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
+    const drape_real* u = world->fluid_velocity;
+    const drape_real* const x[3] = {s->x, s->y, s->z};
+    const drape_real inv_h = 1 / h, inv_h2 = inv_h * inv_h;
+    double rest = 0;
+    for (int32_t i = 0; i < s->count; ++i) {
+        if (lv->free[i] == 0) continue;
+        const drape_real mass = 1 / s->inv_mass[i], area = s->area1[i % m] * s->area2[i / m];
+        drape_real dx[3];
+        double node = 0;
+        for (int a = 0; a < 3; ++a) {
+            dx[a] = x[a][i] - s->backup[a][i];
+            const drape_real di = dx[a] - h * s->backup[3 + a][i];
+            node += 0.5 * (double)(mass * inv_h2) * (double)di * (double)di +
+                    0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] -
+                    (double)s->implicit->fext[a][i] * (double)dx[a];
+        }
+        const drape_real along = s->nx[i] * (dx[0] - h * u[0]) + s->ny[i] * (dx[1] - h * u[1]) + s->nz[i] * (dx[2] - h * u[2]);
+        node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
+        rest += node;
+    }
+    return rest;
+}
+
+/* The system's per-level data at the current iterate. */
+static void build_system(const drape_world* world, surface* s, uint32_t effects, drape_real h, int curvature)
+{
+    implicit_state* st = s->implicit;
+    implicit_level* lv = &st->level[0];
+    const int32_t m = s->m;
+    const drape_real gamma = (effects & EFFECT_DAMPING) ? s->material.damping : 0;
+    const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
+    freeze_fine(s, lv);
+    for (int32_t i = 0; i < s->count; ++i) {
+        const drape_real area = s->area1[i % m] * s->area2[i / m];
+        lv->diag[i] = 1 / s->inv_mass[i] + h * gamma * area;
+        lv->fluid[i] = h * nu * area;
+    }
+    /* The fluid's direction is the normal at t. The operator has one normal a node: with the
+     * curvature terms it is the iterate's (which moves little within a step), else the one at t. */
+    if (nu > 0 && !curvature)
+        for (int32_t i = 0; i < s->count; ++i) {
+            lv->nn[0][i] = s->nx[i];
+            lv->nn[1][i] = s->ny[i];
+            lv->nn[2][i] = s->nz[i];
+        }
+    level_blocks(lv, &s->coefficients, curvature, h);
+    if (DRAPE_IMPLICIT_PRECONDITIONER == 0) return;
+    for (int32_t L = 1; L < st->level_count; ++L) {
+        coarsen(&st->level[L - 1], &st->level[L]);
+        level_blocks(&st->level[L], &s->coefficients, curvature, h);
+    }
+}
+
+static double dot_free(const implicit_level* lv, drape_real* const a[3], drape_real* const b[3])
+{
+    double sum = 0;
+    for (int c = 0; c < 3; ++c)
+        for (int32_t i = 0; i < lv->count; ++i) sum += (double)a[c][i] * (double)b[c][i];
+    return sum;
+}
+
+/* PCG on A dx = rhs (rhs in level 0's b on entry); returns the iterations, the relative residual
+ * in *relative. */
+static int32_t solve(surface* s, int curvature, drape_real h, double* relative)
+{
+    implicit_state* st = s->implicit;
+    const implicit_level* lv = &st->level[0];
+    const surface_coefficients* co = &s->coefficients;
+    drape_real* const dx[3] = {s->solver[0], s->solver[1], s->solver[2]};
+    drape_real* const dir[3] = {s->solver[6], s->solver[7], s->solver[8]};
+    drape_real* const* res = lv->b;
+    drape_real* const* z = lv->u;
+    drape_real* const* ap = st->ap;
+    const size_t bytes = sizeof(drape_real) * (size_t)s->count;
+    for (int a = 0; a < 3; ++a) memset(dx[a], 0, bytes);
+    const double b_norm = sqrt(dot_free(lv, res, res));
+    *relative = 0;
+    if (!(b_norm > 0) || !(b_norm < 1e300)) return 0;
+    precondition(st, co, curvature, h);
+    for (int a = 0; a < 3; ++a) memcpy(dir[a], z[a], bytes);
+    double rz = dot_free(lv, res, z);
+    int32_t iterations = 0;
+    *relative = 1;
+    while (iterations < s->solver_iterations && rz > 0) {
+        level_apply(lv, co, curvature, h, (const drape_real* const*)dir, ap);
+        const double curv = dot_free(lv, dir, ap);
+        if (!(curv > 0)) break;
+        const drape_real alpha = (drape_real)(rz / curv);
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i) {
+                dx[a][i] += alpha * dir[a][i];
+                res[a][i] -= alpha * ap[a][i];
+            }
+        iterations += 1;
+        *relative = sqrt(dot_free(lv, res, res)) / b_norm;
+        if (*relative <= (double)s->solver_tolerance) break;
+        precondition(st, co, curvature, h);
+        const double rz_next = dot_free(lv, res, z);
+        const drape_real beta = (drape_real)(rz_next / rz);
+        rz = rz_next;
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i) dir[a][i] = z[a][i] + beta * dir[a][i];
+    }
+    return iterations;
+}
+
+void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel)
+{
+    implicit_state* st = s->implicit;
+    implicit_level* lv = &st->level[0];
+    const int curvature = (flags & MODEL_CURVATURE) != 0;
+    /* The normals at t stay in nx, ny, nz for the fluid: later passes do not store them. */
+    const uint32_t pass_flags = flags & ~(uint32_t)MODEL_NORMALS;
+    implicit_work work;
+    work.world = world;
+    work.s = s;
+    work.effects = effects;
+    work.save = 0;
+    const size_t bytes = sizeof(drape_real) * (size_t)s->count;
+    drape_real* const x[3] = {s->x, s->y, s->z};
+    drape_real* const v[3] = {s->vx, s->vy, s->vz};
+    drape_real* const dx[3] = {s->solver[0], s->solver[1], s->solver[2]};
+    /* A custom effect's forces of the forces phase join the constant ones. */
+    for (int a = 0; a < 3; ++a) {
+        const drape_real* f = a == 0 ? s->fx : (a == 1 ? s->fy : s->fz);
+        for (int32_t i = 0; i < s->count; ++i) st->fext[a][i] += f[i];
+    }
+    mark_held(world, s, effects, lv);
+    /* Start from x_n + h v_n (held nodes stay at their targets). */
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < s->count; ++i) x[a][i] = s->backup[a][i] + lv->free[i] * h * s->backup[3 + a][i];
+
+    double load2 = 0;
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < s->count; ++i) {
+            const double momentum = (double)s->backup[3 + a][i] / ((double)s->inv_mass[i] * (double)h);
+            load2 += (double)lv->free[i] * ((double)st->fext[a][i] * (double)st->fext[a][i] + momentum * momentum);
+        }
+    double energy = stress_pass(&work, parallel, pass_flags);
+    drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+    double grad2 = 0;
+    double potential = energy + gradient(world, s, effects, h, &grad2);
+    const double reference = sqrt(grad2 > load2 ? grad2 : load2);
+    const double goal = (double)s->newton_tolerance * reference;
+    int32_t newton = 0, cg_total = 0, converged = 0;
+    double cg_relative = 0;
+    for (;;) {
+        if (sqrt(grad2) <= goal || !(reference > 0)) {
+            converged = 1;
+            break;
+        }
+        if (newton >= s->newton_iterations || !(potential < 1e300)) break;
+        build_system(world, s, effects, h, curvature);
+        const drape_real h2 = h * h;
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i) lv->b[a][i] = -h2 * st->grad[a][i];
+        cg_total += solve(s, curvature, h, &cg_relative);
+        newton += 1;
+        /* Directional derivative of P along dx (negative for a descent direction). */
+        double slope = 0;
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i) slope += (double)st->grad[a][i] * (double)dx[a][i];
+        if (!(slope < 0)) break;
+        for (int a = 0; a < 3; ++a) memcpy(st->xk[a], x[a], bytes);
+        drape_real alpha = 1;
+        int accepted = 0;
+        double trial_energy = 0, trial_rest = 0;
+        for (int halving = 0; halving <= LS_HALVINGS; ++halving) {
+            for (int a = 0; a < 3; ++a)
+                for (int32_t i = 0; i < s->count; ++i) x[a][i] = st->xk[a][i] + alpha * dx[a][i];
+            trial_energy = stress_pass(&work, parallel, pass_flags);
+            trial_rest = potential_rest(world, s, effects, h);
+            const double trial = trial_energy + trial_rest;
+            /* Armijo, with room for the rounding of P's sums in float positions. */
+            const double slack = 16 * (double)REAL_EPSILON * fabs(trial_energy);
+            if (IMPLICIT_DEBUG) implicit_debug(potential, trial, slope, alpha, trial_energy, trial_rest);
+            if (trial <= potential + LS_ARMIJO * (double)alpha * slope + slack) {
+                accepted = 1;
+                break;
+            }
+            alpha /= 2;
+        }
+        if (!accepted) {
+            for (int a = 0; a < 3; ++a) memcpy(x[a], st->xk[a], bytes);
+            break;
+        }
+        drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+        potential = trial_energy + gradient(world, s, effects, h, &grad2);
+        (void)trial_rest;
+    }
+    /* The accepted iterate is r(t + h); v = (r(t + h) - r(t)) / h. */
+    const drape_real inv_h = 1 / h;
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - s->backup[a][i]) * inv_h;
+    s->newton_last_iterations = newton;
+    s->newton_last_residual = (drape_real)(reference > 0 ? sqrt(grad2) / reference : 0);
+    s->solver_last_iterations = cg_total;
+    s->solver_last_residual = (drape_real)cg_relative;
+    if (!converged) {
+        s->unconverged_steps += 1;
+        drape_log_warning(world->def.log, world->def.log_user, "drape_world_step", DRAPE_MESSAGE_IMPLICIT_UNCONVERGED);
+    }
+}
+
+void drape_implicit_stiffness_times(const drape_world* world, surface* s, uint32_t effects, const drape_real* const u[3],
+                                    drape_real* const out[3])
+{
+    (void)world;
+    implicit_level* lv = &s->implicit->level[0];
+    freeze_fine(s, lv);
+    level_stiffness(lv, &s->coefficients, (effects & EFFECT_CURVATURE) != 0, u, out);
+}

@@ -1,0 +1,66 @@
+/* The implicit integrator: backward Euler of the whole model, as the minimisation of the
+ * incremental potential by Newton steps on the exact gradient, a positive-definite part of the
+ * Hessian, a backtracking line search and a multigrid-preconditioned conjugate-gradient solve
+ * (docs/implicit.md). */
+#ifndef DRAPE_IMPLICIT_H
+#define DRAPE_IMPLICIT_H
+
+#include "world.h"
+
+/// Most grid levels of the multigrid hierarchy (a 65536-node side needs 16).
+#define IMPLICIT_MAX_LEVELS 17
+
+/// One level of the hierarchy: level 0 is the surface's own grid, level L + 1 takes every other
+/// node of level L along each side (and the last one). Its operator is the Newton system
+/// A = D + h^2 K + F rediscretised on the level: D = mass + h damping (scalar per node), K the
+/// Gauss-Newton stiffness with the frozen tangents, normals and tensions, F = h nu A n n^T.
+typedef struct implicit_level {
+    int32_t m, n, count;
+    drape_real inv_h1, inv_h2;
+    drape_real *area1, *area2, *w1, *w2, *w11, *w22; ///< per column / row, as in the surface
+    drape_real *a1[3], *a2[3], *nn[3];  ///< frozen tangents and unit normal (0 where degenerate)
+    drape_real *t1, *t2;                ///< tension terms per unit area: 4 Phi max(eps, 0)
+    drape_real *diag;                   ///< mass + h damping A
+    drape_real *fluid;                  ///< h nu A (the fluid's n n^T weight)
+    drape_real *free;                   ///< 1 for a free node, 0 for a held one
+    drape_real *inv_block[6];           ///< inverse 3x3 diagonal block (xx xy xz yy yz zz), 0 where held
+    drape_real *u[3], *b[3], *r[3];     ///< V-cycle: correction, right-hand side, residual
+} implicit_level;
+
+/// The solver's memory, inside the surface's block (only for implicit surfaces).
+typedef struct implicit_state {
+    int32_t level_count;
+    implicit_level level[IMPLICIT_MAX_LEVELS];
+    drape_real *xk[3];   ///< the accepted Newton iterate (the line search moves x, y, z)
+    drape_real *fext[3]; ///< gravity, point forces and the custom effect's forces, fixed over the step
+    drape_real *grad[3]; ///< gradient of the incremental potential at the iterate
+    drape_real *ap[3];   ///< CG: the system times the search direction
+} implicit_state;
+
+/// Bytes of the solver's arrays for an m x n grid.
+size_t drape_implicit_bytes(int32_t m, int32_t n);
+/// Bounds of drape_implicit_bytes: fixed + per_node * m n for every m, n >= 3.
+size_t drape_implicit_bytes_fixed(void);
+size_t drape_implicit_bytes_per_node(void);
+/// Lays the solver out at cursor (aligned) for s; returns the bytes taken (drape_implicit_bytes).
+size_t drape_implicit_layout(surface* s, unsigned char* cursor);
+
+/// Fills the levels' spacings and edge weights once the surface's spacing is known.
+void drape_implicit_init(surface* s);
+
+/// First half of a substep of h: the state at t (kept for the guard when save is set, its kinetic
+/// energy into *kinetic), its internal energy (returned) and normals, the constant external
+/// forces; leaves fx, fy, fz zero for a custom effect's forces phase.
+double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel,
+                            int save, double* kinetic);
+
+/// Second half: Newton on the incremental potential, then v = (x - x(t)) / h. Records the Newton
+/// and CG iterations and residuals; counts and logs a step that did not reach newton_tolerance.
+void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel);
+
+/// For tests: with the coefficients frozen at the current positions (pins ignored, no mass),
+/// out = K u for the Gauss-Newton stiffness K of the implicit solver. Uses the solver's arrays.
+void drape_implicit_stiffness_times(const drape_world* world, surface* s, uint32_t effects, const drape_real* const u[3],
+                                    drape_real* const out[3]);
+
+#endif
