@@ -881,48 +881,54 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i) x[a][i] = s->backup[a][i] + lv->free[i] * h * s->backup[3 + a][i];
 
-    double load2 = 0;
+    /* The energy scale of the step: twice the kinetic energy at t plus the energy a free fall
+     * under the external forces gains over h, sum (|m v_n|^2 + h^2 |f_ext|^2) / m. */
+    double scale = 0;
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i) {
-            const double momentum = (double)s->backup[3 + a][i] / ((double)s->inv_mass[i] * (double)h);
-            load2 += (double)lv->free[i] * ((double)st->fext[a][i] * (double)st->fext[a][i] + momentum * momentum);
+            const double mv = (double)s->backup[3 + a][i] / (double)s->inv_mass[i], hf = (double)h * (double)st->fext[a][i];
+            scale += (double)lv->free[i] * (mv * mv + hf * hf) * (double)s->inv_mass[i];
         }
     double energy = stress_pass(&work, parallel, pass_flags);
     drape_integrator_run_bands(world, s, parallel, gather_task, &work);
     double grad2 = 0;
     double potential = energy + gradient(world, s, effects, h, &grad2);
-    const double reference = sqrt(grad2 > load2 ? grad2 : load2);
-    const double goal = (double)s->newton_tolerance * reference;
     int32_t newton = 0, cg_total = 0, converged = 0;
-    double cg_relative = 0;
-    for (;;) {
-        if (sqrt(grad2) <= goal || !(reference > 0)) {
-            converged = 1;
-            break;
-        }
-        if (newton >= s->newton_iterations || !(potential < 1e300)) break;
+    double cg_relative = 0, decrement = 0, reference = 0;
+    while (newton < s->newton_iterations && potential < 1e300) {
         build_system(world, s, effects, h, curvature);
         const drape_real h2 = h * h;
         for (int a = 0; a < 3; ++a)
             for (int32_t i = 0; i < s->count; ++i) lv->b[a][i] = -h2 * st->grad[a][i];
         cg_total += solve(s, curvature, h, &cg_relative);
         newton += 1;
-        /* Directional derivative of P along dx (negative for a descent direction). */
+        /* -grad . dx = grad^T H^-1 grad: the Newton decrement, squared (an energy). */
         double slope = 0;
         for (int a = 0; a < 3; ++a)
             for (int32_t i = 0; i < s->count; ++i) slope += (double)st->grad[a][i] * (double)dx[a][i];
-        if (!(slope < 0)) break;
+        if (newton == 1) reference = sqrt(-slope > 0 ? scale - slope : scale);
+        decrement = -slope > 0 ? sqrt(-slope) : 0;
+        if (!(slope < 0)) {
+            converged = !(slope > 0) && reference > 0 ? 1 : 0; /* grad = 0: at the minimum already */
+            break;
+        }
+        const int last = decrement <= (double)s->newton_tolerance * reference;
         for (int a = 0; a < 3; ++a) memcpy(st->xk[a], x[a], bytes);
         drape_real alpha = 1;
         int accepted = 0;
-        double trial_energy = 0, trial_rest = 0;
+        double trial_energy = 0;
         for (int halving = 0; halving <= LS_HALVINGS; ++halving) {
             for (int a = 0; a < 3; ++a)
                 for (int32_t i = 0; i < s->count; ++i) x[a][i] = st->xk[a][i] + alpha * dx[a][i];
+            /* Within tolerance the step is too small to be worth checking: take it whole. */
+            if (last) {
+                accepted = 1;
+                break;
+            }
             trial_energy = stress_pass(&work, parallel, pass_flags);
-            trial_rest = potential_rest(world, s, effects, h);
+            const double trial_rest = potential_rest(world, s, effects, h);
             const double trial = trial_energy + trial_rest;
-            /* Armijo, with room for the rounding of P's sums in float positions. */
+            /* Armijo, with room for the rounding of E's sum. */
             const double slack = 16 * (double)REAL_EPSILON * fabs(trial_energy);
             if (IMPLICIT_DEBUG) implicit_debug(potential, trial, slope, alpha, trial_energy, trial_rest);
             if (trial <= potential + LS_ARMIJO * (double)alpha * slope + slack) {
@@ -935,16 +941,20 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             for (int a = 0; a < 3; ++a) memcpy(x[a], st->xk[a], bytes);
             break;
         }
+        if (last) {
+            converged = 1;
+            break;
+        }
         drape_integrator_run_bands(world, s, parallel, gather_task, &work);
         potential = trial_energy + gradient(world, s, effects, h, &grad2);
-        (void)trial_rest;
     }
+    (void)grad2;
     /* The accepted iterate is r(t + h); v = (r(t + h) - r(t)) / h. */
     const drape_real inv_h = 1 / h;
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - s->backup[a][i]) * inv_h;
     s->newton_last_iterations = newton;
-    s->newton_last_residual = (drape_real)(reference > 0 ? sqrt(grad2) / reference : 0);
+    s->newton_last_residual = (drape_real)(reference > 0 ? decrement / reference : 0);
     s->solver_last_iterations = cg_total;
     s->solver_last_residual = (drape_real)cg_relative;
     if (!converged) {
