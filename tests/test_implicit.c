@@ -1,0 +1,205 @@
+/* The implicit integrator at game rates (float build, public API): one step a frame (1/60 s)
+ * on stiff material stays finite and stable at 32 x 32 and 100 x 100; the undamped hanging sheet
+ * never gains energy; an unconverged step is counted and logged; the multigrid levels leave the
+ * memory bound honest. (Accuracy against a fine-step Euler run and the Hessian check are in
+ * test_implicit_f64.c.) */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "support.h"
+
+/* A square of side 1.5 m hung from two corners, starting horizontal (it swings down). */
+static drape_surface_def hanging_def(int32_t side, drape_real metric)
+{
+    drape_surface_def def = drape_default_surface_def();
+    def.resolution[0] = def.resolution[1] = side;
+    def.size[0] = def.size[1] = (drape_real)1.5;
+    def.axis1[0] = 1;
+    def.axis1[1] = 0;
+    def.axis1[2] = 0;
+    def.axis2[0] = 0;
+    def.axis2[1] = 0;
+    def.axis2[2] = 1;
+    def.material.density = (drape_real)0.2;
+    for (int a = 0; a < 3; ++a) {
+        def.material.metric[a] = metric;
+        def.material.curvature[a] = (drape_real)0.001;
+    }
+    def.integrator = DRAPE_INTEGRATOR_IMPLICIT;
+    def.sleep_speed = 0;
+    def.solver_tolerance = (drape_real)0.05;
+    return def;
+}
+
+static void pin_corners(drape_world* world, drape_surface_id id, int32_t side)
+{
+    drape_pin_def pin = drape_default_pin_def();
+    assert_int_equal(drape_surface_add_pin(world, id, &pin), DRAPE_OK);
+    pin.node[0] = side - 1;
+    assert_int_equal(drape_surface_add_pin(world, id, &pin), DRAPE_OK);
+}
+
+static void check_stiff(int32_t side, drape_real metric, int steps)
+{
+    drape_world_def wdef = drape_default_world_def();
+    wdef.node_capacity = (uint32_t)(side * side);
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_surface_def def = hanging_def(side, metric);
+    drape_surface_id id;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    pin_corners(tw.world, id, side);
+    const size_t count = 3 * (size_t)side * (size_t)side;
+    drape_real* r = (drape_real*)malloc(sizeof(drape_real) * count);
+    assert_non_null(r);
+    for (int step = 0; step < steps; ++step) {
+        assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+        drape_surface_info info;
+        assert_int_equal(drape_surface_get_info(tw.world, id, &info), DRAPE_OK);
+        assert_int_equal(info.failed_steps, 0);
+        assert_int_equal(info.last_substeps, 1);
+    }
+    assert_int_equal(drape_surface_get_positions(tw.world, id, r, count), DRAPE_OK);
+    /* Finite and where a hanging 1.5 m sheet can be: within 3 m of its pins. */
+    assert_true(test_max_abs(r, count) < 3.0);
+    drape_energy e;
+    assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
+    /* It fell (gravity energy went down) and is not flying apart (kinetic below the fall's). */
+    assert_true(e.gravity < 0);
+    assert_true(e.kinetic < -e.gravity + 1e-9);
+    free(r);
+    test_world_free(&tw);
+}
+
+static void stiff_32_is_stable_at_frame_rate(void** state)
+{
+    (void)state;
+    check_stiff(32, 1000, 30);
+    check_stiff(32, 10000, 20);
+    check_stiff(32, 100000, 20);
+}
+
+static void stiff_100_is_stable_at_frame_rate(void** state)
+{
+    (void)state;
+    check_stiff(100, 1000, 4);
+    check_stiff(100, 100000, 3);
+}
+
+static void undamped_sheet_never_gains_energy(void** state)
+{
+    (void)state;
+    drape_world_def wdef = drape_default_world_def();
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_surface_def def = hanging_def(24, 1000);
+    drape_surface_id id;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    pin_corners(tw.world, id, 24);
+    /* The swing: the drop of the centre of mass of a sheet hung from one edge, M g (side / 2). */
+    const double swing = 0.2 * 1.5 * 1.5 * 9.8 * 0.75;
+    drape_energy e;
+    assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
+    double previous = e.kinetic + e.internal + e.gravity;
+    for (int step = 0; step < 90; ++step) {
+        assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+        assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
+        const double total = e.kinetic + e.internal + e.gravity;
+        assert_true(total <= previous + 1e-3 * swing);
+        previous = total;
+    }
+    test_world_free(&tw);
+}
+
+static int32_t last_warning;
+static void remember_warning(int32_t severity, int32_t message, const char* text, void* user)
+{
+    (void)text;
+    (void)user;
+    if (severity == DRAPE_LOG_WARNING) last_warning = message;
+}
+
+static void unconverged_steps_are_counted_and_logged(void** state)
+{
+    (void)state;
+    drape_world_def wdef = drape_default_world_def();
+    wdef.log = remember_warning;
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_surface_def def = hanging_def(16, 10000);
+    def.newton_iterations = 1;
+    def.newton_tolerance = (drape_real)1e-6;
+    drape_surface_id id;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    pin_corners(tw.world, id, 16);
+    last_warning = 0;
+    for (int step = 0; step < 3; ++step) assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+    drape_surface_info info;
+    assert_int_equal(drape_surface_get_info(tw.world, id, &info), DRAPE_OK);
+    assert_int_equal(info.unconverged_steps, 3);
+    assert_int_equal(info.newton_iterations, 1);
+    assert_true(info.solver_iterations >= 1);
+    assert_int_equal(last_warning, DRAPE_MESSAGE_IMPLICIT_UNCONVERGED);
+    test_world_free(&tw);
+}
+
+static void implicit_surfaces_fit_the_memory_bound(void** state)
+{
+    (void)state;
+    /* A world sized for N nodes holds implicit surfaces of every shape that totals N nodes. */
+    const int32_t shapes[][2] = {{3, 3}, {5, 5}, {6, 9}, {9, 17}, {33, 3}, {64, 64}, {100, 100}, {3, 300}, {257, 5}};
+    for (size_t t = 0; t < sizeof shapes / sizeof shapes[0]; ++t) {
+        drape_world_def wdef = drape_default_world_def();
+        wdef.surface_capacity = 1;
+        wdef.node_capacity = (uint32_t)(shapes[t][0] * shapes[t][1]);
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_surface_def def = drape_default_surface_def();
+        def.resolution[0] = shapes[t][0];
+        def.resolution[1] = shapes[t][1];
+        def.integrator = DRAPE_INTEGRATOR_IMPLICIT;
+        drape_surface_id id;
+        assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+        assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+        test_world_free(&tw);
+    }
+}
+
+static void scene_defaults_and_checks(void** state)
+{
+    (void)state;
+    drape_surface_def def = drape_default_surface_def();
+    assert_true(def.newton_tolerance > 0 && def.newton_tolerance < 1);
+    assert_true(def.newton_iterations >= 1);
+    drape_world_def wdef = drape_default_world_def();
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_surface_id id;
+    def.integrator = DRAPE_INTEGRATOR_IMPLICIT;
+    def.newton_tolerance = 0;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_ERROR_INVALID_ARGUMENT);
+    def.newton_tolerance = (drape_real)0.01;
+    def.newton_iterations = 0;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_ERROR_INVALID_ARGUMENT);
+    def.newton_iterations = 5;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    test_world_free(&tw);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(stiff_32_is_stable_at_frame_rate),
+        cmocka_unit_test(stiff_100_is_stable_at_frame_rate),
+        cmocka_unit_test(undamped_sheet_never_gains_energy),
+        cmocka_unit_test(unconverged_steps_are_counted_and_logged),
+        cmocka_unit_test(implicit_surfaces_fit_the_memory_bound),
+        cmocka_unit_test(scene_defaults_and_checks),
+    };
+    return cmocka_run_group_tests_name("implicit", tests, NULL, NULL);
+}

@@ -1,0 +1,181 @@
+/* The implicit integrator in double: its Gauss-Newton stiffness against finite differences of
+ * the exact internal force (where it is the whole Hessian: a flat sheet under uniform tension)
+ * and positive semi-definite on a rumpled one; converged steps match a fine-step Euler run to
+ * first order (the error halves with dt). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "implicit.h"
+#include "model.h"
+#include "support.h"
+#include "world.h"
+
+static surface* make_surface(test_world* tw, int32_t m, int32_t n, drape_surface_id* id)
+{
+    drape_world_def wdef = drape_default_world_def();
+    assert_int_equal(test_world_make(tw, &wdef), 0);
+    drape_surface_def def = drape_default_surface_def();
+    def.resolution[0] = m;
+    def.resolution[1] = n;
+    def.integrator = DRAPE_INTEGRATOR_IMPLICIT;
+    def.material.coupling[0] = def.material.coupling[1] = def.material.coupling[2] = 0;
+    assert_int_equal(drape_surface_create(tw->world, &def, id), DRAPE_OK);
+    surface* s = drape_world_resolve(tw->world, *id, "test");
+    assert_non_null(s);
+    return s;
+}
+
+/* |K u - (f(r - e u) - f(r + e u)) / 2e| / |...| and u . K u. */
+static double stiffness_check(test_world* tw, surface* s, uint64_t* seed, double* uku)
+{
+    const int32_t count = s->count;
+    drape_real* u[3];
+    drape_real* ku[3];
+    drape_real* fp[3];
+    for (int a = 0; a < 3; ++a) {
+        u[a] = (drape_real*)calloc((size_t)count, sizeof(drape_real));
+        ku[a] = (drape_real*)calloc((size_t)count, sizeof(drape_real));
+        fp[a] = (drape_real*)calloc((size_t)count, sizeof(drape_real));
+        for (int32_t i = 0; i < count; ++i) u[a][i] = (drape_real)test_random(seed);
+    }
+    const uint32_t effects = s->effects_own;
+    const uint32_t flags = drape_model_flags_for(effects);
+    drape_implicit_stiffness_times(tw->world, s, effects, (const drape_real* const*)u, ku);
+    drape_real* const r[3] = {s->x, s->y, s->z};
+    drape_real* const f[3] = {s->fx, s->fy, s->fz};
+    const drape_real e = (drape_real)1e-6;
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < count; ++i) r[a][i] += e * u[a][i];
+    drape_model_internal_force(s, flags);
+    for (int a = 0; a < 3; ++a) memcpy(fp[a], f[a], sizeof(drape_real) * (size_t)count);
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < count; ++i) r[a][i] -= 2 * e * u[a][i];
+    drape_model_internal_force(s, flags);
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < count; ++i) r[a][i] += e * u[a][i];
+    double diff = 0, norm = 0;
+    *uku = 0;
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < count; ++i) {
+            const double hu = -(double)(fp[a][i] - f[a][i]) / (2 * (double)e);
+            diff += (hu - (double)ku[a][i]) * (hu - (double)ku[a][i]);
+            norm += hu * hu;
+            *uku += (double)u[a][i] * (double)ku[a][i];
+        }
+    for (int a = 0; a < 3; ++a) {
+        free(u[a]);
+        free(ku[a]);
+        free(fp[a]);
+    }
+    return sqrt(diff / norm);
+}
+
+static void stiffness_matches_hessian_under_tension(void** state)
+{
+    (void)state;
+    test_world tw;
+    drape_surface_id id;
+    surface* s = make_surface(&tw, 9, 7, &id);
+    /* Stretched 3 % along x1 and 2 % along x2, flat: every strain positive, no shear, no
+     * curvature, so the dropped terms (compression, shear tension, the normal's variation) vanish. */
+    for (int32_t i = 0; i < s->count; ++i) {
+        s->x[i] *= 1.03;
+        s->y[i] *= 1.02;
+    }
+    uint64_t seed = 7;
+    double uku = 0;
+    const double error = stiffness_check(&tw, s, &seed, &uku);
+    assert_true(error < 1e-6);
+    assert_true(uku > 0);
+    test_world_free(&tw);
+}
+
+static void stiffness_is_positive_on_a_rumpled_sheet(void** state)
+{
+    (void)state;
+    test_world tw;
+    drape_surface_id id;
+    surface* s = make_surface(&tw, 8, 10, &id);
+    uint64_t seed = 11;
+    for (int32_t i = 0; i < s->count; ++i) {
+        s->x[i] += 0.01 * test_random(&seed);
+        s->y[i] += 0.01 * test_random(&seed);
+        s->z[i] += 0.03 * test_random(&seed);
+    }
+    for (int trial = 0; trial < 20; ++trial) {
+        double uku = 0;
+        const double error = stiffness_check(&tw, s, &seed, &uku);
+        assert_true(uku >= 0);
+        /* Not the whole Hessian here, but close to it: the metric terms dominate. */
+        assert_true(error < 0.5);
+    }
+    test_world_free(&tw);
+}
+
+/* Positions after T = 0.24 s of a 10 x 10 sheet (metric 50) hung from two corners, released
+ * horizontal, undamped. */
+static void run_sheet(int32_t integrator, double dt, int steps, drape_real* out)
+{
+    drape_world_def wdef = drape_default_world_def();
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_surface_def def = drape_default_surface_def();
+    def.resolution[0] = def.resolution[1] = 10;
+    def.axis2[1] = 0;
+    def.axis2[2] = 1;
+    def.material.metric[0] = def.material.metric[1] = def.material.metric[2] = 50;
+    def.material.curvature[0] = def.material.curvature[1] = def.material.curvature[2] = (drape_real)0.01;
+    def.integrator = integrator;
+    def.sleep_speed = 0;
+    def.newton_tolerance = (drape_real)1e-7;
+    def.newton_iterations = 50;
+    def.solver_tolerance = (drape_real)1e-10;
+    def.solver_iterations = 2000;
+    drape_surface_id id;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    drape_pin_def pin = drape_default_pin_def();
+    assert_int_equal(drape_surface_add_pin(tw.world, id, &pin), DRAPE_OK);
+    pin.node[0] = 9;
+    assert_int_equal(drape_surface_add_pin(tw.world, id, &pin), DRAPE_OK);
+    for (int step = 0; step < steps; ++step) assert_int_equal(drape_world_step(tw.world, (drape_real)dt), DRAPE_OK);
+    drape_surface_info info;
+    assert_int_equal(drape_surface_get_info(tw.world, id, &info), DRAPE_OK);
+    if (integrator == DRAPE_INTEGRATOR_IMPLICIT) assert_int_equal(info.unconverged_steps, 0);
+    assert_int_equal(drape_surface_get_positions(tw.world, id, out, 300), DRAPE_OK);
+    test_world_free(&tw);
+}
+
+static void converged_steps_are_first_order(void** state)
+{
+    (void)state;
+    drape_real reference[300], r[300];
+    run_sheet(DRAPE_INTEGRATOR_EULER, 0.24 / 24000, 24000, reference);
+    double errors[3];
+    for (int level = 0; level < 3; ++level) {
+        const int steps = 6 << level;
+        run_sheet(DRAPE_INTEGRATOR_IMPLICIT, 0.24 / steps, steps, r);
+        double e2 = 0;
+        for (int i = 0; i < 300; ++i) e2 += (double)(r[i] - reference[i]) * (double)(r[i] - reference[i]);
+        errors[level] = sqrt(e2 / 100);
+        print_message("implicit dt = %.4f: rms error %.3e\n", 0.24 / steps, errors[level]);
+    }
+    for (int level = 1; level < 3; ++level) {
+        const double ratio = errors[level - 1] / errors[level];
+        assert_true(ratio > 1.6 && ratio < 2.6);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(stiffness_matches_hessian_under_tension),
+        cmocka_unit_test(stiffness_is_positive_on_a_rumpled_sheet),
+        cmocka_unit_test(converged_steps_are_first_order),
+    };
+    return cmocka_run_group_tests_name("implicit_f64", tests, NULL, NULL);
+}
