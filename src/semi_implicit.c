@@ -22,6 +22,8 @@
  * search direction. */
 #include "semi_implicit.h"
 
+#include "log.h"
+
 #include <string.h>
 
 /* The stencil of node [k, l]: anchors and the scaled weights of D1, D2, D11, D22, D12. */
@@ -289,6 +291,12 @@ void drape_semi_implicit_update(const drape_world* world, surface* s, uint32_t e
     }
     s->solver_last_iterations = iterations;
     s->solver_last_residual = (drape_real)relative;
+    /* Said, not hidden: a substep whose CG stopped short of its tolerance is counted and logged
+     * (this scheme has no line search; use "implicit" for stiff cloth at large steps). */
+    if (relative > (double)s->solver_tolerance) {
+        s->unconverged_steps += 1;
+        drape_log_warning(world->def.log, world->def.log_user, "drape_world_step", DRAPE_MESSAGE_SEMI_IMPLICIT_UNCONVERGED);
+    }
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < count; ++i) {
             vel[a][i] += dv[a][i];

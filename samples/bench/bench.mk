@@ -29,3 +29,21 @@ $(BENCH_BULLET):
 endif
 
 bench: export DRAPE_BENCH_QUICK ?= 1
+
+# The frame-rate study (issue 15): drape's integrators at 60 Hz on the hanging square (32, 64,
+# 100) and the cape, with Bullet's btSoftBody in the same run when libbullet-dev is installed.
+#     make bench-frame-rate                    3 runs of 2 simulated seconds, plot into $(BUILD)
+#     make bench-frame-rate DRAPE_BENCH_QUICK=1  1 run of 1 s
+BENCH_FRAME_RATE := $(BUILD)/bench/bench_frame_rate
+ifneq ($(wildcard $(BULLET_HEADER)),)
+FRAME_RATE_FLAGS := -DDRAPE_HAVE_BULLET $(BULLET_CFLAGS)
+FRAME_RATE_LIBS  := $(BULLET_LIBS)
+endif
+$(BENCH_FRAME_RATE): samples/bench/bench_frame_rate.cpp $(wildcard include/drape/*.h) $(LIB32)
+	@mkdir -p $(dir $@)
+	$(CXX) -std=c++11 $(OPT) -g -ffp-contract=off -fno-math-errno -Wall -Wextra -Iinclude $(FRAME_RATE_FLAGS) \
+	  -o $@ $< $(LIB32) $(FRAME_RATE_LIBS) $(LDLIBS)
+
+.PHONY: bench-frame-rate
+bench-frame-rate: $(BENCH_FRAME_RATE)
+	$(BENCH_FRAME_RATE) --svg $(BUILD)/frame-rate.svg
