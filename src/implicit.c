@@ -75,7 +75,7 @@ static int32_t level_dims(int32_t m, int32_t n, int32_t dims[][2])
 
 #define LEVEL_NODE_ARRAYS 29 /* a1 a2 nn (9), t1 t2, diag, fluid, free, inv_block (6), u b r (9) */
 #define LEVEL_EDGE_ARRAYS 6
-#define FINE_EXTRA_ARRAYS 12 /* xk, fext, grad, ap */
+#define FINE_EXTRA_ARRAYS 18 /* xn, vn, xk, fext, grad, ap */
 
 static size_t reals_bytes(int32_t count) { return memory_align(sizeof(drape_real) * (size_t)count); }
 
@@ -93,7 +93,7 @@ size_t drape_implicit_bytes(int32_t m, int32_t n)
 
 /* Level L + 1 has at most (m / 2 + 1)(n / 2 + 1) <= 0.49 m n nodes when m, n >= 5, so all the
  * coarse levels together hold fewer nodes than the fine one: with 3 m + 3 n <= 2 m n reals of
- * edges per level, 29 + 29 + 12 + 2 reals a node bound the arrays, and each array rounds up by
+ * edges per level, 29 + 29 + 18 + 2 reals a node bound the arrays, and each array rounds up by
  * less than MEMORY_ALIGN. */
 size_t drape_implicit_bytes_fixed(void)
 {
@@ -115,6 +115,8 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor)
     st->level_count = level_dims(s->m, s->n, dims);
 #define TAKE(field, count) (field = (drape_real*)(void*)cursor, cursor += reals_bytes(count))
     for (int a = 0; a < 3; ++a) {
+        TAKE(st->xn[a], s->count);
+        TAKE(st->vn[a], s->count);
         TAKE(st->xk[a], s->count);
         TAKE(st->fext[a], s->count);
         TAKE(st->grad[a], s->count);
@@ -157,6 +159,8 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor)
         }
     }
 #undef TAKE
+    st->owner = s;
+    for (int32_t L = 0; L < st->level_count; ++L) st->level[L].fine = L == 0 ? s : NULL;
     s->implicit = st;
     return (size_t)(cursor - start);
 }
@@ -280,12 +284,89 @@ static void level_stiffness(const implicit_level* lv, const surface_coefficients
     }
 }
 
+/* The fine level's K u in two passes, like the force: the linearised stress of every node
+ * (vectorised along the rows) into the stress arrays, then the model's own gather (its AVX2
+ * copy where the CPU has it), which leaves -K u in fx, fy, fz. The stress and force arrays are
+ * free while CG runs (src/surface.h). */
+static DRAPE_ALWAYS_INLINE void linear_stress_node(surface* s, const implicit_level* lv, const drape_real* const u[3],
+                                                   int32_t k, int32_t l, int32_t p, int32_t q, int32_t c, int32_t d,
+                                                   int curvature)
+{
+    const int32_t i = k + s->m * l;
+    const surface_coefficients* co = &s->coefficients;
+    geometry g;
+    differences(s, u, k, l, p, q, c, d, &g);
+    const drape_real A = s->area1[k] * s->area2[l];
+    drape_real a1[3], a2[3];
+    for (int a = 0; a < 3; ++a) {
+        a1[a] = lv->a1[a][i];
+        a2[a] = lv->a2[a][i];
+    }
+    const drape_real s0 = 4 * A * co->phi[0] * dot3(a1, g.a1);
+    const drape_real s1 = 2 * A * co->phi[1] * (dot3(a1, g.a2) + dot3(a2, g.a1));
+    const drape_real s2 = 4 * A * co->phi[2] * dot3(a2, g.a2);
+    const drape_real t1 = A * lv->t1[i], t2 = A * lv->t2[i];
+    const drape_real e1 = s->inv_h1 * s->w1[k], e2 = s->inv_h2 * s->w2[l];
+    for (int a = 0; a < 3; ++a) {
+        s->stress.p1[a][i] = (2 * s0 * a1[a] + s1 * a2[a] + t1 * g.a1[a]) * e1;
+        s->stress.p2[a][i] = (s1 * a1[a] + 2 * s2 * a2[a] + t2 * g.a2[a]) * e2;
+    }
+    if (!curvature) return;
+    const drape_real e11 = s->inv_h1 * s->inv_h1 * s->w11[k], e22 = s->inv_h2 * s->inv_h2 * s->w22[l];
+    const drape_real e12 = e1 * e2;
+    const drape_real nrm[3] = {lv->nn[0][i], lv->nn[1][i], lv->nn[2][i]};
+    const drape_real b11 = 2 * A * co->psi[0] * dot3(nrm, g.s11) * e11;
+    const drape_real b12 = 2 * A * co->psi[1] * dot3(nrm, g.s12) * e12;
+    const drape_real b22 = 2 * A * co->psi[2] * dot3(nrm, g.s22) * e22;
+    for (int a = 0; a < 3; ++a) {
+        s->stress.q11[a][i] = b11 * nrm[a];
+        s->stress.q12[a][i] = b12 * nrm[a];
+        s->stress.q22[a][i] = b22 * nrm[a];
+    }
+}
+
+static DRAPE_ALWAYS_INLINE void linear_stress_body(surface* s, const implicit_level* lv, const drape_real* const u[3],
+                                                   int curvature)
+{
+    const int32_t m = s->m, n = s->n;
+    for (int32_t l = 0; l < n; ++l) {
+        const int32_t q = l < n - 1 ? l : n - 2, d = clamp_index(l, 1, n - 2);
+        if (curvature) {
+            linear_stress_node(s, lv, u, 0, l, 0, q, 1, d, 1);
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t k = 1; k < m - 1; ++k) linear_stress_node(s, lv, u, k, l, k, q, k, d, 1);
+            linear_stress_node(s, lv, u, m - 1, l, m - 2, q, m - 2, d, 1);
+        } else {
+            linear_stress_node(s, lv, u, 0, l, 0, q, 1, d, 0);
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t k = 1; k < m - 1; ++k) linear_stress_node(s, lv, u, k, l, k, q, k, d, 0);
+            linear_stress_node(s, lv, u, m - 1, l, m - 2, q, m - 2, d, 0);
+        }
+    }
+}
+
+DRAPE_KERNEL_COPIES(linear_stress, (surface * s, const implicit_level* lv, const drape_real* const u[3], int curvature),
+                    (s, lv, u, curvature))
+
 /* out = A u = D u + h^2 K u + h nu A n (n . u), zero on held nodes. */
 static void level_apply(const implicit_level* lv, const surface_coefficients* co, int curvature, drape_real h,
                         const drape_real* const u[3], drape_real* const out[3])
 {
-    level_stiffness(lv, co, curvature, u, out);
     const drape_real h2 = h * h;
+    surface* s = lv->fine;
+    if (s) {
+        const uint32_t wide = s->implicit->wide;
+        DRAPE_KERNEL_RUN(wide, linear_stress, (s, lv, u, curvature));
+        drape_model_gather_rows(s, 0, s->n, (curvature ? (uint32_t)MODEL_CURVATURE : 0u) | wide, s->band_scratch);
+        const drape_real* const f[3] = {s->fx, s->fy, s->fz};
+        for (int32_t i = 0; i < lv->count; ++i) {
+            const drape_real nu = lv->nn[0][i] * u[0][i] + lv->nn[1][i] * u[1][i] + lv->nn[2][i] * u[2][i];
+            const drape_real fl = lv->fluid[i] * nu, keep = lv->free[i];
+            for (int a = 0; a < 3; ++a) out[a][i] = keep * (lv->diag[i] * u[a][i] - h2 * f[a][i] + fl * lv->nn[a][i]);
+        }
+        return;
+    }
+    level_stiffness(lv, co, curvature, u, out);
     for (int32_t i = 0; i < lv->count; ++i) {
         const drape_real nu = lv->nn[0][i] * u[0][i] + lv->nn[1][i] * u[1][i] + lv->nn[2][i] * u[2][i];
         const drape_real f = lv->fluid[i] * nu, keep = lv->free[i];
@@ -682,9 +763,17 @@ double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, ui
     work.effects = effects;
     work.save = save;
     /* The normals of the state at t: the fluid's, fixed for the step. */
+    st->wide = flags & MODEL_WIDE;
     const double internal = stress_pass(&work, parallel, flags);
     if (save) *kinetic = drape_guard_kinetic(s);
     const size_t bytes = sizeof(drape_real) * (size_t)s->count;
+    /* The state at the start of this substep (the guard's backup holds the step's start). */
+    memcpy(st->xn[0], s->x, bytes);
+    memcpy(st->xn[1], s->y, bytes);
+    memcpy(st->xn[2], s->z, bytes);
+    memcpy(st->vn[0], s->vx, bytes);
+    memcpy(st->vn[1], s->vy, bytes);
+    memcpy(st->vn[2], s->vz, bytes);
     drape_real* const force[3] = {s->fx, s->fy, s->fz};
     for (int a = 0; a < 3; ++a) memset(force[a], 0, bytes);
     if (effects & EFFECT_GRAVITY) drape_effects_add_field_forces(world, s, EFFECT_GRAVITY, 0, s->n, 0);
@@ -705,8 +794,8 @@ static double gradient(const drape_world* world, surface* s, uint32_t effects, d
     const implicit_level* lv = &st->level[0];
     const int32_t m = s->m;
     const drape_real* const x[3] = {s->x, s->y, s->z};
-    const drape_real* const xn[3] = {s->backup[0], s->backup[1], s->backup[2]};
-    const drape_real* const vn[3] = {s->backup[3], s->backup[4], s->backup[5]};
+    const drape_real* const* xn = (const drape_real* const*)st->xn;
+    const drape_real* const* vn = (const drape_real* const*)st->vn;
     const drape_real* const f[3] = {s->fx, s->fy, s->fz};
     const drape_real* const nt[3] = {s->nx, s->ny, s->nz};
     const drape_real gamma = (effects & EFFECT_DAMPING) ? s->material.damping : 0;
@@ -759,8 +848,8 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
         drape_real dx[3];
         double node = 0;
         for (int a = 0; a < 3; ++a) {
-            dx[a] = x[a][i] - s->backup[a][i];
-            const drape_real di = dx[a] - h * s->backup[3 + a][i];
+            dx[a] = x[a][i] - s->implicit->xn[a][i];
+            const drape_real di = dx[a] - h * s->implicit->vn[a][i];
             node += 0.5 * (double)(mass * inv_h2) * (double)di * (double)di +
                     0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] -
                     (double)s->implicit->fext[a][i] * (double)dx[a];
@@ -879,14 +968,14 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
     mark_held(world, s, effects, lv);
     /* Start from x_n + h v_n (held nodes stay at their targets). */
     for (int a = 0; a < 3; ++a)
-        for (int32_t i = 0; i < s->count; ++i) x[a][i] = s->backup[a][i] + lv->free[i] * h * s->backup[3 + a][i];
+        for (int32_t i = 0; i < s->count; ++i) x[a][i] = st->xn[a][i] + lv->free[i] * h * st->vn[a][i];
 
     /* The energy scale of the step: twice the kinetic energy at t plus the energy a free fall
      * under the external forces gains over h, sum (|m v_n|^2 + h^2 |f_ext|^2) / m. */
     double scale = 0;
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i) {
-            const double mv = (double)s->backup[3 + a][i] / (double)s->inv_mass[i], hf = (double)h * (double)st->fext[a][i];
+            const double mv = (double)st->vn[a][i] / (double)s->inv_mass[i], hf = (double)h * (double)st->fext[a][i];
             scale += (double)lv->free[i] * (mv * mv + hf * hf) * (double)s->inv_mass[i];
         }
     double energy = stress_pass(&work, parallel, pass_flags);
@@ -952,7 +1041,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
     /* The accepted iterate is r(t + h); v = (r(t + h) - r(t)) / h. */
     const drape_real inv_h = 1 / h;
     for (int a = 0; a < 3; ++a)
-        for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - s->backup[a][i]) * inv_h;
+        for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - st->xn[a][i]) * inv_h;
     s->newton_last_iterations = newton;
     s->newton_last_residual = (drape_real)(reference > 0 ? decrement / reference : 0);
     s->solver_last_iterations = cg_total;
@@ -964,10 +1053,21 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
 }
 
 void drape_implicit_stiffness_times(const drape_world* world, surface* s, uint32_t effects, const drape_real* const u[3],
-                                    drape_real* const out[3])
+                                    drape_real* const out[3], int scattered)
 {
-    (void)world;
     implicit_level* lv = &s->implicit->level[0];
+    const int curvature = (effects & EFFECT_CURVATURE) != 0;
     freeze_fine(s, lv);
-    level_stiffness(lv, &s->coefficients, (effects & EFFECT_CURVATURE) != 0, u, out);
+    if (scattered) {
+        level_stiffness(lv, &s->coefficients, curvature, u, out);
+        return;
+    }
+    /* The fine path of level_apply: with no mass, damping or fluid and nothing held, A u = -h^2 f. */
+    for (int32_t i = 0; i < s->count; ++i) {
+        lv->diag[i] = 0;
+        lv->fluid[i] = 0;
+        lv->free[i] = 1;
+    }
+    s->implicit->wide = world->model_flags & MODEL_WIDE;
+    level_apply(lv, &s->coefficients, curvature, 1, u, out);
 }

@@ -16,6 +16,7 @@
 /// Gauss-Newton stiffness with the frozen tangents, normals and tensions, F = h nu A n n^T.
 typedef struct implicit_level {
     int32_t m, n, count;
+    struct surface* fine;               ///< level 0: its surface (whose stress arrays and gather it uses); else NULL
     drape_real inv_h1, inv_h2;
     drape_real *area1, *area2, *w1, *w2, *w11, *w22; ///< per column / row, as in the surface
     drape_real *a1[3], *a2[3], *nn[3];  ///< frozen tangents and unit normal (0 where degenerate)
@@ -30,7 +31,10 @@ typedef struct implicit_level {
 /// The solver's memory, inside the surface's block (only for implicit surfaces).
 typedef struct implicit_state {
     int32_t level_count;
+    uint32_t wide;       ///< MODEL_WIDE when the force kernels run their AVX2 copy
+    struct surface* owner; ///< the surface whose block holds this (set again when the block moves)
     implicit_level level[IMPLICIT_MAX_LEVELS];
+    drape_real *xn[3], *vn[3]; ///< the state at the start of the substep
     drape_real *xk[3];   ///< the accepted Newton iterate (the line search moves x, y, z)
     drape_real *fext[3]; ///< gravity, point forces and the custom effect's forces, fixed over the step
     drape_real *grad[3]; ///< gradient of the incremental potential at the iterate
@@ -59,8 +63,10 @@ double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, ui
 void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel);
 
 /// For tests: with the coefficients frozen at the current positions (pins ignored, no mass),
-/// out = K u for the Gauss-Newton stiffness K of the implicit solver. Uses the solver's arrays.
+/// out = K u for the Gauss-Newton stiffness K of the implicit solver, by the fine level's
+/// two-pass product (scattered 0) or by the node-by-node scatter of the coarse levels (1).
+/// Uses the solver's, stress and force arrays.
 void drape_implicit_stiffness_times(const drape_world* world, surface* s, uint32_t effects, const drape_real* const u[3],
-                                    drape_real* const out[3]);
+                                    drape_real* const out[3], int scattered);
 
 #endif

@@ -170,6 +170,29 @@ static void implicit_surfaces_fit_the_memory_bound(void** state)
     }
 }
 
+/* Two substeps of dt / 2 are two steps of dt / 2: each substep starts from its own state. */
+static void substeps_are_steps(void** state)
+{
+    (void)state;
+    drape_real a[3 * 144], b[3 * 144];
+    for (int variant = 0; variant < 2; ++variant) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_surface_def def = hanging_def(12, 1000);
+        def.substeps = variant == 0 ? 2 : 1;
+        drape_surface_id id;
+        assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+        pin_corners(tw.world, id, 12);
+        const int steps = variant == 0 ? 5 : 10;
+        const drape_real dt = variant == 0 ? (drape_real)(1.0 / 60) : (drape_real)(1.0 / 120);
+        for (int step = 0; step < steps; ++step) assert_int_equal(drape_world_step(tw.world, dt), DRAPE_OK);
+        assert_int_equal(drape_surface_get_positions(tw.world, id, variant == 0 ? a : b, 3 * 144), DRAPE_OK);
+        test_world_free(&tw);
+    }
+    assert_memory_equal(a, b, sizeof a);
+}
+
 static void scene_defaults_and_checks(void** state)
 {
     (void)state;
@@ -199,6 +222,7 @@ int main(void)
         cmocka_unit_test(undamped_sheet_never_gains_energy),
         cmocka_unit_test(unconverged_steps_are_counted_and_logged),
         cmocka_unit_test(implicit_surfaces_fit_the_memory_bound),
+        cmocka_unit_test(substeps_are_steps),
         cmocka_unit_test(scene_defaults_and_checks),
     };
     return cmocka_run_group_tests_name("implicit", tests, NULL, NULL);

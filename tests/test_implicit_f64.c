@@ -31,7 +31,7 @@ static surface* make_surface(test_world* tw, int32_t m, int32_t n, drape_surface
 }
 
 /* |K u - (f(r - e u) - f(r + e u)) / 2e| / |...| and u . K u. */
-static double stiffness_check(test_world* tw, surface* s, uint64_t* seed, double* uku)
+static double stiffness_check(test_world* tw, surface* s, uint64_t* seed, double* uku, int scattered)
 {
     const int32_t count = s->count;
     drape_real* u[3];
@@ -45,7 +45,7 @@ static double stiffness_check(test_world* tw, surface* s, uint64_t* seed, double
     }
     const uint32_t effects = s->effects_own;
     const uint32_t flags = drape_model_flags_for(effects);
-    drape_implicit_stiffness_times(tw->world, s, effects, (const drape_real* const*)u, ku);
+    drape_implicit_stiffness_times(tw->world, s, effects, (const drape_real* const*)u, ku, scattered);
     drape_real* const r[3] = {s->x, s->y, s->z};
     drape_real* const f[3] = {s->fx, s->fy, s->fz};
     const drape_real e = (drape_real)1e-6;
@@ -88,10 +88,12 @@ static void stiffness_matches_hessian_under_tension(void** state)
         s->y[i] *= 1.02;
     }
     uint64_t seed = 7;
-    double uku = 0;
-    const double error = stiffness_check(&tw, s, &seed, &uku);
-    assert_true(error < 1e-6);
-    assert_true(uku > 0);
+    for (int scattered = 0; scattered < 2; ++scattered) {
+        double uku = 0;
+        const double error = stiffness_check(&tw, s, &seed, &uku, scattered);
+        assert_true(error < 1e-6);
+        assert_true(uku > 0);
+    }
     test_world_free(&tw);
 }
 
@@ -109,7 +111,7 @@ static void stiffness_is_positive_on_a_rumpled_sheet(void** state)
     }
     for (int trial = 0; trial < 20; ++trial) {
         double uku = 0;
-        const double error = stiffness_check(&tw, s, &seed, &uku);
+        const double error = stiffness_check(&tw, s, &seed, &uku, trial & 1);
         assert_true(uku >= 0);
         /* Not the whole Hessian here, but close to it: the metric terms dominate. */
         assert_true(error < 0.5);
