@@ -160,7 +160,10 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor)
     }
 #undef TAKE
     st->owner = s;
-    for (int32_t L = 0; L < st->level_count; ++L) st->level[L].fine = L == 0 ? s : NULL;
+    for (int32_t L = 0; L < st->level_count; ++L) {
+        st->level[L].fine = L == 0 ? s : NULL;
+        st->level[L].owner = s;
+    }
     s->implicit = st;
     return (size_t)(cursor - start);
 }
@@ -353,11 +356,37 @@ static void level_apply(const implicit_level* lv, const surface_coefficients* co
                         const drape_real* const u[3], drape_real* const out[3])
 {
     const drape_real h2 = h * h;
-    surface* s = lv->fine;
-    if (s) {
-        const uint32_t wide = s->implicit->wide;
+    (void)co;
+    /* Every level runs the two passes; a coarse one through a surface header that describes its
+     * grid and borrows the fine surface's stress, force and scratch arrays (free while CG runs,
+     * and larger than any coarse level needs). */
+    surface* fine = lv->fine ? lv->fine : lv->owner;
+    surface coarse;
+    surface* s = fine;
+    if (!lv->fine) {
+        memset(&coarse, 0, sizeof coarse);
+        coarse.m = lv->m;
+        coarse.n = lv->n;
+        coarse.count = lv->count;
+        coarse.inv_h1 = lv->inv_h1;
+        coarse.inv_h2 = lv->inv_h2;
+        coarse.area1 = lv->area1;
+        coarse.area2 = lv->area2;
+        coarse.w1 = lv->w1;
+        coarse.w2 = lv->w2;
+        coarse.w11 = lv->w11;
+        coarse.w22 = lv->w22;
+        coarse.coefficients = fine->coefficients;
+        coarse.stress = fine->stress;
+        coarse.fx = fine->fx;
+        coarse.fy = fine->fy;
+        coarse.fz = fine->fz;
+        s = &coarse;
+    }
+    {
+        const uint32_t wide = fine->implicit->wide;
         DRAPE_KERNEL_RUN(wide, linear_stress, (s, lv, u, curvature));
-        drape_model_gather_rows(s, 0, s->n, (curvature ? (uint32_t)MODEL_CURVATURE : 0u) | wide, s->band_scratch);
+        drape_model_gather_rows(s, 0, s->n, (curvature ? (uint32_t)MODEL_CURVATURE : 0u) | wide, fine->band_scratch);
         const drape_real* const f[3] = {s->fx, s->fy, s->fz};
         for (int32_t i = 0; i < lv->count; ++i) {
             const drape_real nu = lv->nn[0][i] * u[0][i] + lv->nn[1][i] * u[1][i] + lv->nn[2][i] * u[2][i];
@@ -365,12 +394,6 @@ static void level_apply(const implicit_level* lv, const surface_coefficients* co
             for (int a = 0; a < 3; ++a) out[a][i] = keep * (lv->diag[i] * u[a][i] - h2 * f[a][i] + fl * lv->nn[a][i]);
         }
         return;
-    }
-    level_stiffness(lv, co, curvature, u, out);
-    for (int32_t i = 0; i < lv->count; ++i) {
-        const drape_real nu = lv->nn[0][i] * u[0][i] + lv->nn[1][i] * u[1][i] + lv->nn[2][i] * u[2][i];
-        const drape_real f = lv->fluid[i] * nu, keep = lv->free[i];
-        for (int a = 0; a < 3; ++a) out[a][i] = keep * (lv->diag[i] * u[a][i] + h2 * out[a][i] + f * lv->nn[a][i]);
     }
 }
 

@@ -16,7 +16,8 @@
 /// Gauss-Newton stiffness with the frozen tangents, normals and tensions, F = h nu A n n^T.
 typedef struct implicit_level {
     int32_t m, n, count;
-    struct surface* fine;               ///< level 0: its surface (whose stress arrays and gather it uses); else NULL
+    struct surface* fine;               ///< level 0: its surface; else NULL
+    struct surface* owner;              ///< the surface (whose stress, force and scratch arrays every level borrows)
     drape_real inv_h1, inv_h2;
     drape_real *area1, *area2, *w1, *w2, *w11, *w22; ///< per column / row, as in the surface
     drape_real *a1[3], *a2[3], *nn[3];  ///< frozen tangents and unit normal (0 where degenerate)
