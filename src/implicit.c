@@ -40,9 +40,15 @@
 /* Smoothing of the V-cycle: damped block Jacobi, NU sweeps before and after the coarse
  * correction (the same both sides, so the preconditioner is symmetric as CG needs), OMEGA below
  * 2 / lambda_max(D^-1 A) for the grid's 13-point stencils; the coarsest level takes more sweeps. */
+#ifndef MG_OMEGA
 #define MG_OMEGA ((drape_real)0.6)
+#endif
+#ifndef MG_NU
 #define MG_NU 2
+#endif
+#ifndef MG_COARSEST_SWEEPS
 #define MG_COARSEST_SWEEPS 16
+#endif
 /* A level is coarsened further while both of its sides have at least this many nodes. */
 #define MG_MIN_SIDE 5
 /* Line search: halvings at most, and the Armijo fraction of the predicted decrease. */
