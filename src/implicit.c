@@ -177,6 +177,7 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor)
 void drape_implicit_init(surface* s)
 {
     implicit_state* st = s->implicit;
+    for (int a = 0; a < 3; ++a) memset(st->vn[a], 0, sizeof(drape_real) * (size_t)s->count);
     for (int32_t L = 0; L < st->level_count; ++L) {
         implicit_level* lv = &st->level[L];
         if (L == 0) {
@@ -800,6 +801,8 @@ double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, ui
     memcpy(st->xn[0], s->x, bytes);
     memcpy(st->xn[1], s->y, bytes);
     memcpy(st->xn[2], s->z, bytes);
+    /* The previous substep's start velocity, for the predictor (xk is free until the line search). */
+    for (int a = 0; a < 3; ++a) memcpy(st->xk[a], st->vn[a], bytes);
     memcpy(st->vn[0], s->vx, bytes);
     memcpy(st->vn[1], s->vy, bytes);
     memcpy(st->vn[2], s->vz, bytes);
@@ -995,9 +998,10 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         for (int32_t i = 0; i < s->count; ++i) st->fext[a][i] += f[i];
     }
     mark_held(world, s, effects, lv);
-    /* Start from x_n + h v_n (held nodes stay at their targets). */
+    /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration (held nodes stay at their targets). */
     for (int a = 0; a < 3; ++a)
-        for (int32_t i = 0; i < s->count; ++i) x[a][i] = st->xn[a][i] + lv->free[i] * h * st->vn[a][i];
+        for (int32_t i = 0; i < s->count; ++i)
+            x[a][i] = st->xn[a][i] + lv->free[i] * h * (2 * st->vn[a][i] - st->xk[a][i]);
 
     /* The energy scale of the step: twice the kinetic energy at t plus the energy a free fall
      * under the external forces gains over h, sum (|m v_n|^2 + h^2 |f_ext|^2) / m. */
