@@ -13,6 +13,8 @@
 
 #include "support.h"
 
+#include <drape/drape_scene.h>
+
 /* A square of side 1.5 m hung from two corners, starting horizontal (it swings down). */
 static drape_surface_def hanging_def(int32_t side, drape_real metric)
 {
@@ -148,6 +150,30 @@ static void unconverged_steps_are_counted_and_logged(void** state)
     test_world_free(&tw);
 }
 
+/* "semi-implicit" says when its CG stopped short: counted and logged. */
+static void semi_implicit_reports_unconverged_substeps(void** state)
+{
+    (void)state;
+    drape_world_def wdef = drape_default_world_def();
+    wdef.log = remember_warning;
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_surface_def def = hanging_def(16, 10000);
+    def.integrator = DRAPE_INTEGRATOR_SEMI_IMPLICIT;
+    def.solver_iterations = 3;
+    def.solver_tolerance = (drape_real)1e-6;
+    drape_surface_id id;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    pin_corners(tw.world, id, 16);
+    last_warning = 0;
+    for (int step = 0; step < 2; ++step) drape_world_step(tw.world, (drape_real)(1.0 / 60));
+    drape_surface_info info;
+    assert_int_equal(drape_surface_get_info(tw.world, id, &info), DRAPE_OK);
+    assert_true(info.unconverged_steps >= 1);
+    assert_int_equal(last_warning, DRAPE_MESSAGE_SEMI_IMPLICIT_UNCONVERGED);
+    test_world_free(&tw);
+}
+
 static void implicit_surfaces_fit_the_memory_bound(void** state)
 {
     (void)state;
@@ -214,6 +240,27 @@ static void scene_defaults_and_checks(void** state)
     test_world_free(&tw);
 }
 
+/* The scene file's keys: "implicit" and the Newton settings. */
+static void scene_file_selects_implicit(void** state)
+{
+    (void)state;
+    const char* text = "{\"format\": \"drape-scene/1\", \"surface\": {\"shape\": \"rectangle\", \"size\": [1, 1], "
+                       "\"resolution\": [8, 8]}, \"simulation\": {\"integrator\": \"implicit\", \"time_step\": 0.0166667, "
+                       "\"iterations\": 3, \"newton_tolerance\": 0.02, \"newton_iterations\": 7, \"solver_tolerance\": 0.05}}";
+    size_t bytes = 0;
+    drape_scene_error error;
+    assert_int_equal(drape_scene_workspace_size(text, strlen(text), &bytes, &error), DRAPE_SCENE_OK);
+    void* workspace = malloc(bytes);
+    assert_non_null(workspace);
+    drape_scene scene;
+    assert_int_equal(drape_scene_parse(text, strlen(text), workspace, bytes, &scene, &error), DRAPE_SCENE_OK);
+    assert_int_equal(scene.surface_def.integrator, DRAPE_INTEGRATOR_IMPLICIT);
+    assert_true(fabs((double)scene.surface_def.newton_tolerance - 0.02) < 1e-7);
+    assert_int_equal(scene.surface_def.newton_iterations, 7);
+    assert_true(fabs((double)scene.surface_def.solver_tolerance - 0.05) < 1e-7);
+    free(workspace);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -221,9 +268,11 @@ int main(void)
         cmocka_unit_test(stiff_100_is_stable_at_frame_rate),
         cmocka_unit_test(undamped_sheet_never_gains_energy),
         cmocka_unit_test(unconverged_steps_are_counted_and_logged),
+        cmocka_unit_test(semi_implicit_reports_unconverged_substeps),
         cmocka_unit_test(implicit_surfaces_fit_the_memory_bound),
         cmocka_unit_test(substeps_are_steps),
         cmocka_unit_test(scene_defaults_and_checks),
+        cmocka_unit_test(scene_file_selects_implicit),
     };
     return cmocka_run_group_tests_name("implicit", tests, NULL, NULL);
 }
