@@ -1,7 +1,9 @@
 /* What accuracy costs at game rates (issue 15, item 6): drape's integrators at the steps a game
  * would use, against Bullet's btSoftBody in the same run when libbullet-dev is installed.
  *
- *   bench_frame_rate [--quick] [--runs N] [--seconds S] [--svg FILE]
+ *   bench_frame_rate [--quick] [--runs N] [--seconds S] [--svg FILE] [--only TEXT]
+ *
+ * (--only runs the scenes whose name contains TEXT.)
  *
  * Scenes: the hanging square (1.5 m, density 0.2, metric 1000, curvature 0.001, undamped) hung
  * from the two corners of one edge and released horizontal, so that it swings down, at 32 x 32,
@@ -90,8 +92,8 @@ void sample_strains(const std::vector<double>& x, const std::vector<double>& res
         }
 }
 
-/* The free edge's middle node: l = n - 1 for the square (pins at l = 0), l = 0 for the cape. */
-int tracked_node(const Scene& sc) { return sc.m / 2 + sc.m * (sc.cape ? 0 : sc.n - 1); }
+/* The free edge's middle node, l = n - 1 (the square's pins and the cape's top row are at l = 0). */
+int tracked_node(const Scene& sc) { return sc.m / 2 + sc.m * (sc.n - 1); }
 
 /* ---- drape ---- */
 
@@ -293,12 +295,14 @@ int main(int argc, char** argv)
     int runs = 3;
     double seconds = 2;
     const char* svg = nullptr;
+    const char* only = nullptr;
     bool quick = getenv("DRAPE_BENCH_QUICK") && strcmp(getenv("DRAPE_BENCH_QUICK"), "0") != 0;
     for (int a = 1; a < argc; ++a) {
         if (strcmp(argv[a], "--quick") == 0) quick = true;
         else if (strcmp(argv[a], "--runs") == 0 && a + 1 < argc) runs = atoi(argv[++a]);
         else if (strcmp(argv[a], "--seconds") == 0 && a + 1 < argc) seconds = atof(argv[++a]);
         else if (strcmp(argv[a], "--svg") == 0 && a + 1 < argc) svg = argv[++a];
+        else if (strcmp(argv[a], "--only") == 0 && a + 1 < argc) only = argv[++a];
     }
     if (quick) {
         runs = 1;
@@ -316,6 +320,7 @@ int main(int argc, char** argv)
     printf("frame-rate study: %g simulated s at 60 Hz, CPU times median of %d runs\n", seconds, runs);
     printf("%-16s %-42s %10s %9s %9s %9s %9s\n", "scene", "configuration", "ms/sim s", "mean %", "p99 %", "drift", "path mm");
     for (const Scene& sc : scenes) {
+        if (only && !strstr(sc.name, only)) continue;
         Samples reference;
         std::vector<double> ref_times;
         for (const DrapeConfig& cfg : configs) {
