@@ -379,7 +379,8 @@ int main(int argc, char** argv)
         if (!f) return 1;
         const double W = 720, H = 440, L = 70, R = 250, T = 30, B = 50;
         auto px = [&](double ms) { return L + (std::log10(std::max(ms, 1.0)) - 0) / 5.0 * (W - L - R); };
-        auto py = [&](double pct) { return T + (1 - (std::log10(std::max(pct, 1e-4)) + 4) / 6.0) * (H - T - B); };
+        /* Off the top (a blown-up run) is drawn at the top edge. */
+        auto py = [&](double pct) { return T + (1 - (std::log10(std::min(std::max(pct, 1e-4), 100.0)) + 4) / 6.0) * (H - T - B); };
         fprintf(f, "<svg xmlns='http://www.w3.org/2000/svg' width='%g' height='%g' font-family='sans-serif' font-size='11'>\n", W, H);
         fprintf(f, "<rect width='100%%' height='100%%' fill='white'/>\n");
         fprintf(f, "<text x='%g' y='18' font-size='13'>Cost against stretch at 60 Hz (hanging square, cape)</text>\n", L);
