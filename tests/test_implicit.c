@@ -15,6 +15,8 @@
 
 #include <drape/drape_scene.h>
 
+#include "task_pool.h"
+
 /* A square of side 1.5 m hung from two corners, starting horizontal (it swings down). */
 static drape_surface_def hanging_def(int32_t side, drape_real metric)
 {
@@ -240,6 +242,62 @@ static void scene_defaults_and_checks(void** state)
     test_world_free(&tw);
 }
 
+/* Bit-identical at any thread count: a 40 x 70 sheet (5 row bands, so its force passes go
+ * through the task callbacks) and a small one, with damping, fluid and a point force. */
+static uint64_t implicit_digest(int32_t threads)
+{
+    drape_task_pool* pool = NULL;
+    drape_world_def wdef = drape_default_world_def();
+    wdef.fluid_viscosity = 0.3f;
+    wdef.fluid_velocity[0] = 2;
+    if (threads >= 0) {
+        pool = drape_task_pool_create(threads);
+        assert_non_null(pool);
+        drape_task_pool_attach(pool, &wdef);
+    }
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_surface_id ids[2];
+    for (int k = 0; k < 2; ++k) {
+        drape_surface_def def = hanging_def(k == 0 ? 40 : 10, 3000);
+        def.resolution[1] = k == 0 ? 70 : 12;
+        def.material.damping = 0.05f;
+        def.material.curvature[0] = def.material.curvature[1] = def.material.curvature[2] = 0.01f;
+        assert_int_equal(drape_surface_create(tw.world, &def, &ids[k]), DRAPE_OK);
+        pin_corners(tw.world, ids[k], def.resolution[0]);
+        drape_force_def force = drape_default_force_def();
+        force.node[0] = def.resolution[0] / 2;
+        force.node[1] = def.resolution[1] - 1;
+        force.force[2] = 0.05f;
+        assert_int_equal(drape_surface_add_force(tw.world, ids[k], &force), DRAPE_OK);
+    }
+    for (int it = 0; it < 6; ++it) assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+    uint64_t hash = 1469598103934665603ull;
+    for (int k = 0; k < 2; ++k) {
+        drape_surface_info info;
+        drape_surface_get_info(tw.world, ids[k], &info);
+        const size_t count = 3 * (size_t)info.node_count;
+        drape_real* r = (drape_real*)malloc(sizeof(drape_real) * count);
+        assert_non_null(r);
+        drape_surface_get_positions(tw.world, ids[k], r, count);
+        const unsigned char* bytes = (const unsigned char*)r;
+        for (size_t i = 0; i < sizeof(drape_real) * count; ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+        free(r);
+    }
+    test_world_free(&tw);
+    drape_task_pool_destroy(pool);
+    return hash;
+}
+
+static void threads_give_bit_identical_results(void** state)
+{
+    (void)state;
+    const uint64_t serial = implicit_digest(-1);
+    assert_true(implicit_digest(0) == serial);
+    assert_true(implicit_digest(1) == serial);
+    assert_true(implicit_digest(3) == serial);
+}
+
 /* The scene file's keys: "implicit" and the Newton settings. */
 static void scene_file_selects_implicit(void** state)
 {
@@ -273,6 +331,7 @@ int main(void)
         cmocka_unit_test(substeps_are_steps),
         cmocka_unit_test(scene_defaults_and_checks),
         cmocka_unit_test(scene_file_selects_implicit),
+        cmocka_unit_test(threads_give_bit_identical_results),
     };
     return cmocka_run_group_tests_name("implicit", tests, NULL, NULL);
 }
