@@ -1,8 +1,11 @@
 /* Time integration. Per substep: pins, internal force (model), external forces (effects),
- * then the update of the chosen scheme, then pins again so held nodes end exactly in place. */
+ * then the update of the chosen scheme, the contact with colliders (src/contact.h: a projection
+ * and velocity filter on the updated nodes, whatever the scheme), then pins again so held nodes
+ * end exactly in place. */
 #include "integrators.h"
 
 #include "check.h"
+#include "contact.h"
 #include "effects.h"
 #include "local_frame.h"
 #include "implicit.h"
@@ -108,6 +111,7 @@ typedef struct substep_work {
     int save;   ///< the stress task keeps the state first (the guard's backup)
     int fused;  ///< the gather task also adds point forces, updates, holds pins
     int check;  ///< ... and sums the state for the guard (last substep)
+    contact_substep contact; ///< where the substep lies in the step, for moving colliders
 } substep_work;
 
 static void band_nodes(const surface* s, int32_t band, int32_t* first, int32_t* last)
@@ -168,8 +172,23 @@ static void gather_task(int32_t begin, int32_t end, uint32_t worker, void* conte
         band_nodes(s, b, &first, &last);
         if (work->effects & EFFECT_FORCES) drape_effects_add_point_forces(work->world, s, first, last);
         update_nodes(work, first, last);
+        /* band_energy is free after the stress pass's sum: it carries the contact's work bound. */
+        if (work->effects & EFFECT_CONTACT) s->band_energy[b] = drape_contact_apply(work->world, s, first, last, &work->contact);
         if (work->effects & EFFECT_PINS) drape_effects_apply_pins(work->world, s, first, last);
         if (work->check) drape_guard_sum_band(s, b, 1, work->flags & MODEL_WIDE);
+    }
+}
+
+/* The contact of each band, where the update ran over the whole surface. */
+static void contact_task(int32_t begin, int32_t end, uint32_t worker, void* context)
+{
+    (void)worker;
+    substep_work* work = (substep_work*)context;
+    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= work->s->band_count);
+    for (int32_t b = begin; b < end; ++b) {
+        int32_t first, last;
+        band_nodes(work->s, b, &first, &last);
+        work->s->band_energy[b] = drape_contact_apply(work->world, work->s, first, last, &work->contact);
     }
 }
 
@@ -259,6 +278,14 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_FORCES, h);
             drape_implicit_finish(world, s, effects, flags, h, parallel);
             if (s->max_speed > 0) clamp_speed(s, h, 0, s->count);
+            if (effects & EFFECT_CONTACT) {
+                /* The contact hook after the solve, as for every scheme (src/contact.h). */
+                work.contact.alpha0 = (double)step / (double)substeps;
+                work.contact.alpha1 = (double)(step + 1) / (double)substeps;
+                work.contact.h = h;
+                drape_integrator_run_bands(world, s, parallel, contact_task, &work);
+                for (int32_t b = 0; b < s->band_count; ++b) *custom += s->band_energy[b];
+            }
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
             if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count);
         }
@@ -271,6 +298,9 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         work.save = save && step == 0;
         work.fused = !whole;
         work.check = !whole && step == substeps - 1;
+        work.contact.alpha0 = (double)step / (double)substeps;
+        work.contact.alpha1 = (double)(step + 1) / (double)substeps;
+        work.contact.h = h;
         drape_integrator_run_bands(world, s, parallel, stress_task, &work);
         if (work.save) *kinetic = drape_guard_kinetic(s);
         if (step == 0) {
@@ -292,6 +322,9 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
                 drape_integrator_run_bands(world, s, parallel, update_task, &work);
             }
         }
+        if (whole && (effects & EFFECT_CONTACT)) drape_integrator_run_bands(world, s, parallel, contact_task, &work);
+        if (effects & EFFECT_CONTACT)
+            for (int32_t b = 0; b < s->band_count; ++b) *custom += s->band_energy[b];
         if (s->integrator == DRAPE_INTEGRATOR_VERLET) s->verlet_started = 1;
         if (whole) {
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);

@@ -45,6 +45,13 @@ static const drape_api_table api_table = {
     .surface_wake = drape_surface_wake,
     .cpu_has_avx2 = drape_cpu_has_avx2,
     .message_string = drape_message_string,
+    .default_collider_def = drape_default_collider_def,
+    .collider_create = drape_collider_create,
+    .collider_destroy = drape_collider_destroy,
+    .collider_is_valid = drape_collider_is_valid,
+    .collider_set_pose = drape_collider_set_pose,
+    .collider_get_geometry = drape_collider_get_geometry,
+    .world_get_colliders = drape_world_get_colliders,
 };
 
 const drape_api_table* drape_get_api_table(uint32_t requested_version)

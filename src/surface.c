@@ -32,6 +32,8 @@ drape_material drape_default_material(void)
         material.metric[a] = 2000;
         material.curvature[a] = (drape_real)0.5;
     }
+    material.thickness = (drape_real)0.01;
+    material.friction = (drape_real)0.3;
     return material;
 }
 
@@ -91,6 +93,8 @@ static drape_message surface_def_problem(const drape_surface_def* def)
         return DRAPE_MESSAGE_MATERIAL_NOT_FINITE;
     for (int a = 0; a < 3; ++a)
         if (mat->metric[a] < 0 || mat->curvature[a] < 0) return DRAPE_MESSAGE_MATERIAL_NEGATIVE;
+    if (!real_is_finite(mat->thickness) || !(mat->thickness > 0) || !real_is_finite(mat->friction) || mat->friction < 0)
+        return DRAPE_MESSAGE_MATERIAL_CONTACT;
     if (def->boundary != DRAPE_BOUNDARY_INWARD && def->boundary != DRAPE_BOUNDARY_ZEROED)
         return DRAPE_MESSAGE_SURFACE_BOUNDARY;
     if (def->integrator != DRAPE_INTEGRATOR_EULER && def->integrator != DRAPE_INTEGRATOR_VERLET &&

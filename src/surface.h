@@ -47,7 +47,8 @@ enum surface_effect {
     EFFECT_FLUID = 1u << 3,
     EFFECT_PINS = 1u << 4,
     EFFECT_FORCES = 1u << 5,
-    EFFECT_CUSTOM = 1u << 6
+    EFFECT_CUSTOM = 1u << 6,
+    EFFECT_CONTACT = 1u << 7 ///< the world has colliders (src/contact.h)
 };
 
 /// Material coefficients as the kernels use them: dW/deps and dW/dkappa per component.

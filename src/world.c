@@ -45,6 +45,7 @@ drape_world_def drape_default_world_def(void)
     def.gravity[1] = (drape_real)-9.8;
     def.worker_count = 1;
     def.internal_value = DEF_COOKIE;
+    def.collider_capacity = 16;
     return def;
 }
 
@@ -67,6 +68,7 @@ static drape_message world_def_problem(const drape_world_def* def)
     if (!real_all_finite(def->fluid_velocity, 3)) return DRAPE_MESSAGE_FLUID_VELOCITY_NOT_FINITE;
     if (!real_all_within(def->fluid_velocity, 3, DRAPE_MAX_VELOCITY)) return DRAPE_MESSAGE_VELOCITY_RANGE;
     if (!real_is_finite(def->fluid_viscosity) || def->fluid_viscosity < 0) return DRAPE_MESSAGE_FLUID_VISCOSITY;
+    if (def->collider_capacity > COLLIDER_MAX_CAPACITY) return DRAPE_MESSAGE_WORLD_COLLIDER_CAPACITY;
     return DRAPE_MESSAGE_NONE;
 }
 
@@ -85,7 +87,8 @@ static size_t pool_bytes(const drape_world_def* def)
 static size_t header_bytes(const drape_world_def* def)
 {
     return memory_align(sizeof(drape_world)) + memory_align(sizeof(surface_slot) * def->surface_capacity) +
-           memory_align(sizeof(constraint_record) * def->constraint_capacity);
+           memory_align(sizeof(constraint_record) * def->constraint_capacity) +
+           memory_align(sizeof(collider) * def->collider_capacity);
 }
 
 size_t drape_world_memory_size(const drape_world_def* def)
@@ -172,6 +175,8 @@ drape_result drape_world_create(const drape_world_def* def, void* memory, size_t
     cursor += memory_align(sizeof(surface_slot) * def->surface_capacity);
     drape_constraints_init(&world->constraints, (constraint_record*)(void*)cursor, def->constraint_capacity);
     cursor += memory_align(sizeof(constraint_record) * def->constraint_capacity);
+    drape_colliders_init(&world->colliders, (collider*)(void*)cursor, def->collider_capacity, first_generation);
+    cursor += memory_align(sizeof(collider) * def->collider_capacity);
     for (uint32_t i = 0; i < def->surface_capacity; ++i) {
         world->slots[i].surface = NULL;
         world->slots[i].generation = first_generation;
@@ -250,6 +255,7 @@ uint32_t drape_world_environment_effects(const drape_world* world)
     uint32_t e = 0;
     if (world->gravity[0] != 0 || world->gravity[1] != 0 || world->gravity[2] != 0) e |= EFFECT_GRAVITY;
     if (world->fluid_viscosity > 0) e |= EFFECT_FLUID;
+    if (world->colliders.count > 0) e |= EFFECT_CONTACT;
     return e;
 }
 
@@ -344,6 +350,7 @@ drape_result drape_world_step(drape_world* world, drape_real dt)
     world_step_work work;
     work.world = world;
     work.dt = dt;
+    drape_colliders_begin_step(world, (double)dt);
     if (world->def.enqueue_task) {
         void* token = world->def.enqueue_task(step_small_surfaces, slots, 1, &work, world->def.task_user);
         if (token) world->def.finish_task(token, world->def.task_user);
@@ -358,6 +365,7 @@ drape_result drape_world_step(drape_world* world, drape_real dt)
         if (s->band_count >= WORLD_PARALLEL_BANDS) s->last_result = drape_integrator_step(world, s, dt, 1);
         if (s->last_result != DRAPE_OK && result == DRAPE_OK) result = s->last_result;
     }
+    drape_colliders_end_step(world);
     world->busy = 0;
     return result;
 }

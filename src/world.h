@@ -4,6 +4,7 @@
 #define DRAPE_WORLD_H
 
 #include "check.h"
+#include "collider.h"
 #include "constraints.h"
 #include "log.h"
 #include "memory.h"
@@ -36,11 +37,12 @@ struct drape_world {
     uint32_t model_flags;     ///< kernel flags every force pass adds (MODEL_WIDE)
     surface_slot* slots;
     constraint_store constraints; ///< every surface's pins and forces (src/constraints.h owns them)
+    collider_store colliders;     ///< the colliders (src/collider.c owns them)
     memory_pool pool;
     size_t bytes;
 };
 
-/// Effects that the environment adds to every surface.
+/// Effects that the environment adds to every surface (EFFECT_CONTACT while colliders exist).
 uint32_t drape_world_environment_effects(const drape_world* world);
 
 /// The live surface behind a handle, or NULL (and logs) for a null, stale or foreign one.

@@ -712,6 +712,67 @@ static void test_scene_of_exactly_64_mib_is_read(void** state) {
     remove(path);
 }
 
+static void test_colliders_are_built_and_moved_by_their_keyframes(void** state) {
+    built b;
+    drape_collider_id ids[4];
+    size_t count = 0;
+    drape_collider_def g;
+    (void)state;
+    build_text("{\"format\": \"drape-scene/1\", \"surface\": {\"material\": {\"thickness\": 0.02, \"friction\": 0.7}},"
+               " \"environment\": {\"colliders\": ["
+               "{\"shape\": \"plane\", \"point\": [0, -1, 0], \"normal\": [0, 1, 0], \"friction\": 0.1},"
+               "{\"shape\": \"sphere\", \"center\": [1, 2, 3], \"radius\": 0.5, \"motion\": ["
+               "{\"time\": 0, \"offset\": [0, 0, 0]}, {\"time\": 2, \"offset\": [4, 0, 0]}]},"
+               "{\"shape\": \"capsule\", \"a\": [0, 0, 0], \"b\": [0, 1, 0], \"radius\": 0.25},"
+               "{\"shape\": \"box\", \"center\": [0, 0, 0], \"half_extents\": [1, 2, 3], \"axes\": [[0, 1, 0], [-1, 0, 0], [0, 0, 1]]}]}}",
+               &b);
+    assert_true(b.scene.surface_def.material.thickness == (drape_real)0.02);
+    assert_true(b.scene.surface_def.material.friction == (drape_real)0.7);
+    assert_int_equal(b.scene.collider_count, 4);
+    assert_int_equal(drape_world_get_colliders(b.world, ids, 4, &count), DRAPE_OK);
+    assert_int_equal(count, 4);
+    assert_int_equal(drape_collider_get_geometry(b.world, ids[0], &g), DRAPE_OK);
+    assert_int_equal(g.shape, DRAPE_COLLIDER_PLANE);
+    assert_true(g.friction == (drape_real)0.1 && g.point[1] == -1 && g.normal[1] == 1);
+    assert_int_equal(drape_collider_get_geometry(b.world, ids[3], &g), DRAPE_OK);
+    assert_true(g.half_extents[2] == 3 && g.axes[1] == 1 && g.axes[3] == -1);
+    /* Halfway along its keyframes, and held after the last. */
+    assert_int_equal(drape_scene_move_colliders(&b.scene, b.world, 1.0), DRAPE_SCENE_OK);
+    assert_int_equal(drape_collider_get_geometry(b.world, ids[1], &g), DRAPE_OK);
+    assert_true(g.center[0] == 3 && g.center[1] == 2 && g.center[2] == 3 && g.radius == (drape_real)0.5);
+    assert_int_equal(drape_scene_move_colliders(&b.scene, b.world, 9.0), DRAPE_SCENE_OK);
+    assert_int_equal(drape_collider_get_geometry(b.world, ids[1], &g), DRAPE_OK);
+    assert_true(g.center[0] == 5);
+    /* Static colliders stay where they are. */
+    assert_int_equal(drape_collider_get_geometry(b.world, ids[2], &g), DRAPE_OK);
+    assert_true(g.b[1] == 1 && g.radius == (drape_real)0.25);
+    unbuild(&b);
+}
+
+/* The collider scenes parse, build and run a few steps with every node outside every collider. */
+static void test_collider_sample_scenes_run(void** state) {
+    static const char* const names[] = {"sphere_drop", "armchair_chair", "crumpled_table", "cape"};
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof names / sizeof names[0]; i++) {
+        char path[256];
+        size_t length;
+        char* text;
+        built b;
+        int step;
+        snprintf(path, sizeof path, SCENE_DIR "/%s.json", names[i]);
+        text = read_text(path, &length);
+        build_text(text, &b);
+        free(text);
+        assert_true(b.scene.collider_count > 0);
+        for (step = 1; step <= 20; step++) {
+            assert_int_equal(drape_scene_move_colliders(&b.scene, b.world, step * (double)b.scene.time_step), DRAPE_SCENE_OK);
+            assert_int_equal(drape_world_step(b.world, b.scene.time_step), DRAPE_OK);
+        }
+        unbuild(&b);
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bad_fixtures_give_documented_exit_and_one_line),
@@ -733,6 +794,8 @@ int main(void) {
         cmocka_unit_test(test_summary_line_has_the_documented_form),
         cmocka_unit_test(test_frames_and_png_are_written),
         cmocka_unit_test(test_scene_of_exactly_64_mib_is_read),
+        cmocka_unit_test(test_colliders_are_built_and_moved_by_their_keyframes),
+        cmocka_unit_test(test_collider_sample_scenes_run),
     };
     return cmocka_run_group_tests_name("scene", tests, NULL, NULL);
 }

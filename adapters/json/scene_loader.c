@@ -40,12 +40,31 @@ typedef struct item {
     drape_real vector[3]; /* the pin's target or the force */
 } item;
 
+/* One keyframe of a "motion": the offset from the rest pose at a time (seconds). */
+typedef struct motion_key {
+    double time;
+    drape_real offset[3];
+} motion_key;
+
+/* One collider of environment.colliders: the core's def and its motion keys, if any. */
+typedef struct scene_collider {
+    drape_collider_def def;
+    int32_t first_key; /* into the loader's keys */
+    int32_t key_count; /* 0: static */
+} scene_collider;
+
 typedef struct loader {
     const char* text;
     const drape_json_token* tokens;
     item* items;
     int32_t item_capacity;
     int32_t item_count;
+    scene_collider* colliders;
+    int32_t collider_capacity;
+    int32_t collider_count;
+    motion_key* keys;
+    int32_t key_capacity;
+    int32_t key_count;
     int64_t records[2]; /* pin and force records after expansion */
     int32_t m;
     int32_t n;
@@ -472,9 +491,9 @@ static drape_scene_result read_choice(loader* L, int32_t index, const char* cons
 /* ---- sections ---- */
 
 static drape_scene_result read_material(loader* L, int32_t index, drape_material* material) {
-    static const char* const names[] = {"density", "damping", "metric", "curvature", "coupling"};
-    int32_t v[5];
-    drape_scene_result status = scan_object(L, index, names, 5, v);
+    static const char* const names[] = {"density", "damping", "metric", "curvature", "coupling", "thickness", "friction"};
+    int32_t v[7];
+    drape_scene_result status = scan_object(L, index, names, 7, v);
     if (status != DRAPE_SCENE_OK) {
         return status;
     }
@@ -483,6 +502,8 @@ static drape_scene_result read_material(loader* L, int32_t index, drape_material
     WITH_KEY(L, status, "metric", v[2], read_tensor(L, v[2], NON_NEGATIVE, material->metric));
     WITH_KEY(L, status, "curvature", v[3], read_tensor(L, v[3], NON_NEGATIVE, material->curvature));
     WITH_KEY(L, status, "coupling", v[4], read_tensor(L, v[4], ANY_SIGN, material->coupling));
+    WITH_KEY(L, status, "thickness", v[5], read_real(L, v[5], POSITIVE, &material->thickness));
+    WITH_KEY(L, status, "friction", v[6], read_real(L, v[6], NON_NEGATIVE, &material->friction));
     return status;
 }
 
@@ -612,16 +633,233 @@ static drape_scene_result read_fluid(loader* L, int32_t index) {
     return status;
 }
 
+
+/* ---- colliders (environment.colliders, DESIGN.md section 8) ---- */
+
+/* A "motion": a list of keyframes {"time": t, "offset": [dx, dy, dz]}, times in seconds >= 0 and
+ * increasing. Self-contained (it needs only the loader's value readers), so that pins and
+ * colliders can share it: the keys go to keys[0..capacity), their number to *count. */
+static drape_scene_result read_motion(loader* L, int32_t index, motion_key* keys, int32_t capacity, int32_t* count) {
+    static const char* const names[] = {"time", "offset"};
+    int32_t i;
+    int32_t element = index + 1;
+    *count = 0;
+    if (L->tokens[index].type != DRAPE_JSON_ARRAY || L->tokens[index].count < 1) {
+        return fail_expected(L, index, "a non-empty list of keyframes {\"time\": t, \"offset\": [dx, dy, dz]}");
+    }
+    for (i = 0; i < L->tokens[index].count; i++) {
+        size_t mark = push_index(L, i);
+        int32_t v[2];
+        drape_real time = 0;
+        motion_key key;
+        drape_scene_result status = DRAPE_SCENE_OK;
+        drape_scene_result result = scan_object(L, element, names, 2, v);
+        if (result == DRAPE_SCENE_OK && (v[0] < 0 || v[1] < 0)) {
+            result = fail_missing(L, element, v[0] < 0 ? "time" : "offset",
+                                  " (a keyframe is {\"time\": t, \"offset\": [dx, dy, dz]})");
+        }
+        if (result != DRAPE_SCENE_OK) {
+            pop(L, mark);
+            return result;
+        }
+        memset(&key, 0, sizeof key);
+        WITH_KEY(L, status, "time", v[0], read_real(L, v[0], NON_NEGATIVE, &time));
+        if (status != DRAPE_SCENE_OK) {
+            pop(L, mark);
+            return status;
+        }
+        key.time = (double)time;
+        if (i > 0 && !(key.time > keys[i - 1].time)) {
+            size_t inner = push_key(L, "time");
+            result = FAIL(L, v[0], "expected a time after the previous keyframe's %g s, got %g", keys[i - 1].time, key.time);
+            pop(L, inner);
+            pop(L, mark);
+            return result;
+        }
+        WITH_KEY(L, status, "offset", v[1], read_reals(L, v[1], 3, ANY_SIGN, key.offset));
+        if (status != DRAPE_SCENE_OK) {
+            pop(L, mark);
+            return status;
+        }
+        if (i >= capacity) {
+            pop(L, mark);
+            return fail_at(L, DRAPE_SCENE_ERROR_BUFFER_TOO_SMALL, L->tokens[element].line, L->tokens[element].column,
+                           "the workspace holds no more keyframes");
+        }
+        keys[i] = key;
+        *count = i + 1;
+        pop(L, mark);
+        element = L->tokens[element].next;
+    }
+    return DRAPE_SCENE_OK;
+}
+
+/* Fails at value index, under key, with a message. */
+static drape_scene_result fail_key(loader* L, const char* key, int32_t index, const char* message) {
+    size_t mark = push_key(L, key);
+    drape_scene_result result = FAIL(L, index, "%s", message);
+    pop(L, mark);
+    return result;
+}
+
+static double length3(const drape_real* v) {
+    return sqrt((double)v[0] * (double)v[0] + (double)v[1] * (double)v[1] + (double)v[2] * (double)v[2]);
+}
+
+static drape_scene_result read_axes(loader* L, int32_t index, drape_real axes[9]) {
+    int32_t i;
+    int32_t j;
+    int32_t element = index + 1;
+    if (L->tokens[index].type != DRAPE_JSON_ARRAY || L->tokens[index].count != 3) {
+        return fail_expected(L, index, "an array of 3 orthonormal vectors [x, y, z]");
+    }
+    for (i = 0; i < 3; i++) {
+        size_t mark = push_index(L, i);
+        drape_scene_result result = read_reals(L, element, 3, ANY_SIGN, axes + 3 * i);
+        if (result == DRAPE_SCENE_OK && !(fabs(dot3(axes + 3 * i, axes + 3 * i) - 1) < 1e-3)) {
+            result = FAIL(L, element, "expected a unit vector (the axes must be orthonormal), its length is %g",
+                          length3(axes + 3 * i));
+        }
+        for (j = 0; j < i && result == DRAPE_SCENE_OK; j++) {
+            if (!(fabs(dot3(axes + 3 * i, axes + 3 * j)) < 1e-3)) {
+                result = FAIL(L, element, "expected a vector orthogonal to axes[%ld] (the axes must be orthonormal)",
+                              (long)j);
+            }
+        }
+        pop(L, mark);
+        if (result != DRAPE_SCENE_OK) {
+            return result;
+        }
+        element = L->tokens[element].next;
+    }
+    return DRAPE_SCENE_OK;
+}
+
+static drape_scene_result read_collider(loader* L, int32_t index) {
+    /* The keys each shape takes, after "shape", "friction" and "motion". */
+    static const char* const names[] = {"shape", "friction", "motion", "point",  "normal",      "center",
+                                        "radius", "a",       "b",      "axes",   "half_extents"};
+    static const char* const shapes[] = {"plane", "sphere", "capsule", "box"};
+    static const int32_t allowed[4][8] = {{3, 4, -1}, {5, 6, -1}, {7, 8, 6, -1}, {5, 10, 9, -1}};
+    static const int32_t required[4][3] = {{3, 4, -1}, {5, 6, -1}, {7, 8, 6}, {5, 10, -1}};
+    int32_t v[11];
+    int32_t shape = 0;
+    int32_t i;
+    scene_collider c;
+    drape_scene_result status = DRAPE_SCENE_OK;
+    drape_scene_result result = scan_object(L, index, names, 11, v);
+    if (result != DRAPE_SCENE_OK) {
+        return result;
+    }
+    if (v[0] < 0) {
+        return fail_missing(L, index, "shape", " (\"plane\", \"sphere\", \"capsule\" or \"box\")");
+    }
+    WITH_KEY(L, status, "shape", v[0], read_choice(L, v[0], shapes, 4, "\"plane\", \"sphere\", \"capsule\" or \"box\"", &shape));
+    if (status != DRAPE_SCENE_OK) {
+        return status;
+    }
+    /* A key of another shape is an error that names it. */
+    for (i = 3; i < 11; i++) {
+        int32_t j;
+        int ok = 0;
+        for (j = 0; allowed[shape][j] >= 0; j++) {
+            ok |= allowed[shape][j] == i;
+        }
+        if (v[i] >= 0 && !ok) {
+            char message[128];
+            snprintf(message, sizeof message, "a %s takes no \"%s\"", shapes[shape], names[i]);
+            return fail_key(L, names[i], v[i] - 1, message);
+        }
+    }
+    for (i = 0; i < 3; i++) {
+        int32_t key = required[shape][i];
+        if (key >= 0 && v[key] < 0) {
+            char hint[96];
+            snprintf(hint, sizeof hint, " (a %s needs it)", shapes[shape]);
+            return fail_missing(L, index, names[key], hint);
+        }
+    }
+    memset(&c, 0, sizeof c);
+    c.def = drape_default_collider_def();
+    c.def.shape = shape;
+    WITH_KEY(L, status, "friction", v[1], read_real(L, v[1], NON_NEGATIVE, &c.def.friction));
+    WITH_KEY(L, status, "point", v[3], read_reals(L, v[3], 3, ANY_SIGN, c.def.point));
+    WITH_KEY(L, status, "normal", v[4], read_reals(L, v[4], 3, ANY_SIGN, c.def.normal));
+    if (v[4] >= 0 && status == DRAPE_SCENE_OK && !(fabs(length3(c.def.normal) - 1) < 1e-3)) {
+        char message[96];
+        snprintf(message, sizeof message, "expected a unit vector, its length is %g", length3(c.def.normal));
+        return fail_key(L, "normal", v[4], message);
+    }
+    WITH_KEY(L, status, "center", v[5], read_reals(L, v[5], 3, ANY_SIGN, c.def.center));
+    WITH_KEY(L, status, "radius", v[6], read_real(L, v[6], POSITIVE, &c.def.radius));
+    WITH_KEY(L, status, "a", v[7], read_reals(L, v[7], 3, ANY_SIGN, c.def.a));
+    WITH_KEY(L, status, "b", v[8], read_reals(L, v[8], 3, ANY_SIGN, c.def.b));
+    if (shape == DRAPE_COLLIDER_CAPSULE && status == DRAPE_SCENE_OK) {
+        const drape_real ab[3] = {c.def.b[0] - c.def.a[0], c.def.b[1] - c.def.a[1], c.def.b[2] - c.def.a[2]};
+        if (!(length3(ab) > 1e-6 * (double)c.def.radius)) {
+            return fail_key(L, "b", v[8], "expected a point other than a (a capsule with a = b is a sphere)");
+        }
+    }
+    WITH_KEY(L, status, "axes", v[9], read_axes(L, v[9], c.def.axes));
+    WITH_KEY(L, status, "half_extents", v[10], read_reals(L, v[10], 3, POSITIVE, c.def.half_extents));
+    if (status != DRAPE_SCENE_OK) {
+        return status;
+    }
+    if (v[2] >= 0) {
+        size_t mark = push_key(L, "motion");
+        c.first_key = L->key_count;
+        result = read_motion(L, v[2], L->keys + L->key_count, L->key_capacity - L->key_count, &c.key_count);
+        pop(L, mark);
+        if (result != DRAPE_SCENE_OK) {
+            return result;
+        }
+        L->key_count += c.key_count;
+    }
+    if (L->collider_count >= L->collider_capacity) {
+        return fail_at(L, DRAPE_SCENE_ERROR_BUFFER_TOO_SMALL, L->tokens[index].line, L->tokens[index].column,
+                       "the workspace holds no more colliders");
+    }
+    L->colliders[L->collider_count++] = c;
+    return DRAPE_SCENE_OK;
+}
+
+static drape_scene_result read_colliders(loader* L, int32_t index) {
+    int32_t i;
+    int32_t element = index + 1;
+    drape_scene_result status = DRAPE_SCENE_OK;
+    if (L->tokens[index].type != DRAPE_JSON_ARRAY) {
+        return fail_expected(L, index, "a list of colliders");
+    }
+    if (L->tokens[index].count > DRAPE_SCENE_MAX_COLLIDERS) {
+        return FAIL(L, index, "a scene holds at most %ld colliders, this one %ld", (long)DRAPE_SCENE_MAX_COLLIDERS,
+                    (long)L->tokens[index].count);
+    }
+    for (i = 0; i < L->tokens[index].count; i++) {
+        size_t mark = push_index(L, i);
+        drape_scene_result result = read_collider(L, element);
+        pop(L, mark);
+        if (result != DRAPE_SCENE_OK) {
+            status = result;
+            if (L->fatal != DRAPE_SCENE_OK) {
+                return L->fatal;
+            }
+        }
+        element = L->tokens[element].next;
+    }
+    return status;
+}
+
 static drape_scene_result read_environment(loader* L, int32_t index) {
-    static const char* const names[] = {"gravity", "fluid"};
-    int32_t v[2];
-    drape_scene_result status = scan_object(L, index, names, 2, v);
+    static const char* const names[] = {"gravity", "fluid", "colliders"};
+    int32_t v[3];
+    drape_scene_result status = scan_object(L, index, names, 3, v);
     if (status != DRAPE_SCENE_OK) {
         return status;
     }
     WITH_KEY(L, status, "gravity", v[0], read_bounded(L, v[0], 3, DRAPE_MAX_ACCELERATION, "m/s^2, DRAPE_MAX_ACCELERATION",
                                                    L->scene->world_def.gravity));
     WITH_KEY(L, status, "fluid", v[1], read_fluid(L, v[1]));
+    WITH_KEY(L, status, "colliders", v[2], read_colliders(L, v[2]));
     return status;
 }
 
@@ -946,6 +1184,18 @@ static size_t bytes_per_token(void) {
     return sizeof(drape_json_token) + sizeof(item);
 }
 
+/* A collider takes at least 7 tokens ({"shape": "plane", "point": [...], ...} takes 13, a sphere
+ * 10) and a keyframe 8, so these capacities can never run out before the tokens do. */
+static size_t collider_capacity_for(size_t tokens) { return tokens / 7 + 1; }
+static size_t key_capacity_for(size_t tokens) { return tokens / 8 + 1; }
+
+static size_t align8(size_t bytes) { return (bytes + 7) & ~(size_t)7; }
+
+static size_t workspace_bytes_for(size_t tokens) {
+    return align8(tokens * bytes_per_token()) + align8(collider_capacity_for(tokens) * sizeof(scene_collider)) +
+           key_capacity_for(tokens) * sizeof(motion_key);
+}
+
 static drape_scene_result json_failure(drape_scene_error* error, const drape_json_error* json) {
     if (error != NULL) {
         error->result = DRAPE_SCENE_ERROR_SYNTAX;
@@ -977,7 +1227,7 @@ drape_scene_result drape_scene_workspace_size(const char* text, size_t length, s
     if (drape_json_parse(text, length, DRAPE_SCENE_MAX_DEPTH, NULL, 0, &count, &json) != DRAPE_JSON_OK) {
         return json_failure(error, &json);
     }
-    *bytes = count * bytes_per_token();
+    *bytes = workspace_bytes_for(count);
     return DRAPE_SCENE_OK;
 }
 
@@ -1022,11 +1272,11 @@ static drape_scene_result parse_scene(const char* text, size_t length, void* wor
     memset(scene, 0, sizeof *scene);
     parsed = drape_json_parse(text, length, DRAPE_SCENE_MAX_DEPTH, workspace != NULL ? tokens : NULL, token_capacity,
                               &count, &json);
-    if (parsed == DRAPE_JSON_ERROR_TOO_MANY_TOKENS || (parsed == DRAPE_JSON_OK && workspace == NULL)) {
+    if (parsed == DRAPE_JSON_ERROR_TOO_MANY_TOKENS || (parsed == DRAPE_JSON_OK && (workspace == NULL || workspace_bytes < workspace_bytes_for(count)))) {
         if (first != NULL) {
             first->result = DRAPE_SCENE_ERROR_BUFFER_TOO_SMALL;
             snprintf(first->message, sizeof first->message, "the workspace needs %lu bytes, it has %lu",
-                     (unsigned long)(count * bytes_per_token()), (unsigned long)workspace_bytes);
+                     (unsigned long)workspace_bytes_for(count), (unsigned long)workspace_bytes);
         }
         return DRAPE_SCENE_ERROR_BUFFER_TOO_SMALL;
     }
@@ -1039,6 +1289,11 @@ static drape_scene_result parse_scene(const char* text, size_t length, void* wor
     L.tokens = tokens;
     L.items = (item*)(void*)(tokens + count);
     L.item_capacity = (int32_t)count;
+    L.colliders = (scene_collider*)(void*)((unsigned char*)workspace + align8(count * bytes_per_token()));
+    L.collider_capacity = (int32_t)collider_capacity_for(count);
+    L.keys = (motion_key*)(void*)((unsigned char*)L.colliders +
+                                  align8(collider_capacity_for(count) * sizeof(scene_collider)));
+    L.key_capacity = (int32_t)key_capacity_for(count);
     L.scene = scene;
     L.errors = errors;
     L.error_capacity = capacity;
@@ -1066,6 +1321,10 @@ static drape_scene_result parse_scene(const char* text, size_t length, void* wor
     scene->force_count = (int32_t)L.records[ITEM_FORCE];
     scene->internal_items = L.items;
     scene->internal_item_count = L.item_count;
+    scene->world_def.collider_capacity = (uint32_t)L.collider_count;
+    scene->collider_count = L.collider_count;
+    scene->internal_colliders = L.colliders;
+    scene->internal_keys = L.keys;
     return DRAPE_SCENE_OK;
 }
 
@@ -1192,8 +1451,77 @@ drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, siz
         snprintf(message, sizeof message, "the core could not add a pin or force: %s", drape_result_string(r));
         return build_failure(scene, error, DRAPE_SCENE_ERROR_CORE, r, "simulation", message);
     }
+    for (i = 0; i < scene->collider_count && r == DRAPE_OK; i++) {
+        drape_collider_id collider;
+        r = drape_collider_create(world, &((const scene_collider*)scene->internal_colliders)[i].def, &collider);
+    }
+    if (r == DRAPE_OK) {
+        r = drape_scene_move_colliders(scene, world, 0.0) == DRAPE_SCENE_OK ? DRAPE_OK : DRAPE_ERROR_INVALID_ARGUMENT;
+    }
+    if (r != DRAPE_OK) {
+        drape_world_destroy(world);
+        snprintf(message, sizeof message, "the core could not create a collider: %s", drape_result_string(r));
+        return build_failure(scene, error, DRAPE_SCENE_ERROR_CORE, r, "environment.colliders", message);
+    }
     *out_world = world;
     *out_surface = surface_id;
+    return DRAPE_SCENE_OK;
+}
+
+/* The offset of a motion at time t: linear between keys, held before the first and after the last. */
+static void motion_offset(const motion_key* keys, int32_t count, double t, drape_real offset[3]) {
+    int32_t i = 0;
+    int32_t a;
+    if (t <= keys[0].time || count == 1) {
+        memcpy(offset, keys[0].offset, 3 * sizeof offset[0]);
+        return;
+    }
+    if (t >= keys[count - 1].time) {
+        memcpy(offset, keys[count - 1].offset, 3 * sizeof offset[0]);
+        return;
+    }
+    while (i + 1 < count && keys[i + 1].time < t) {
+        i++;
+    }
+    {
+        const double f = (t - keys[i].time) / (keys[i + 1].time - keys[i].time);
+        for (a = 0; a < 3; a++) {
+            offset[a] = (drape_real)((double)keys[i].offset[a] + f * ((double)keys[i + 1].offset[a] - (double)keys[i].offset[a]));
+        }
+    }
+}
+
+drape_scene_result drape_scene_move_colliders(const drape_scene* scene, drape_world* world, double time) {
+    drape_collider_id ids[DRAPE_SCENE_MAX_COLLIDERS];
+    size_t count = 0;
+    int32_t i;
+    const scene_collider* colliders;
+    const motion_key* keys;
+    if (scene == NULL || world == NULL || scene->collider_count < 0 || scene->collider_count > DRAPE_SCENE_MAX_COLLIDERS ||
+        (scene->collider_count > 0 && (scene->internal_colliders == NULL || scene->internal_keys == NULL))) {
+        return DRAPE_SCENE_ERROR_INVALID_ARGUMENT;
+    }
+    if (scene->collider_count == 0) {
+        return DRAPE_SCENE_OK;
+    }
+    colliders = (const scene_collider*)scene->internal_colliders;
+    keys = (const motion_key*)scene->internal_keys;
+    /* The scene's world made its colliders in file order and never destroys one, so its slots
+     * list them in that order. */
+    if (drape_world_get_colliders(world, ids, DRAPE_SCENE_MAX_COLLIDERS, &count) != DRAPE_OK ||
+        count != (size_t)scene->collider_count) {
+        return DRAPE_SCENE_ERROR_INVALID_ARGUMENT;
+    }
+    for (i = 0; i < scene->collider_count; i++) {
+        drape_real offset[3];
+        if (colliders[i].key_count == 0) {
+            continue;
+        }
+        motion_offset(keys + colliders[i].first_key, colliders[i].key_count, time, offset);
+        if (drape_collider_set_pose(world, ids[i], NULL, offset) != DRAPE_OK) {
+            return DRAPE_SCENE_ERROR_INVALID_ARGUMENT;
+        }
+    }
     return DRAPE_SCENE_OK;
 }
 

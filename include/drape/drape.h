@@ -74,6 +74,13 @@ typedef double drape_real;
 #define drape_surface_stable_time_step drape_surface_stable_time_step_f64
 #define drape_surface_teleport drape_surface_teleport_f64
 #define drape_surface_wake drape_surface_wake_f64
+#define drape_default_collider_def drape_default_collider_def_f64
+#define drape_collider_create drape_collider_create_f64
+#define drape_collider_destroy drape_collider_destroy_f64
+#define drape_collider_is_valid drape_collider_is_valid_f64
+#define drape_collider_set_pose drape_collider_set_pose_f64
+#define drape_collider_get_geometry drape_collider_get_geometry_f64
+#define drape_world_get_colliders drape_world_get_colliders_f64
 #else
 /// The scalar type of every position, velocity, force and parameter: float in this build.
 typedef float drape_real;
@@ -174,7 +181,19 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_IMPLICIT_UNCONVERGED, 51, "an implicit step stopped before Newton reached newton_tolerance (counted in unconverged_steps)") \
     X(DRAPE_MESSAGE_SEMI_IMPLICIT_UNCONVERGED, 52, "a semi-implicit substep stopped before CG reached solver_tolerance (counted in unconverged_steps)") \
     X(DRAPE_MESSAGE_NEWTON_TOLERANCE, 53, "newton_tolerance must lie in (0, 1)") \
-    X(DRAPE_MESSAGE_NEWTON_ITERATIONS, 54, "newton_iterations must be between 1 and 1000")
+    X(DRAPE_MESSAGE_NEWTON_ITERATIONS, 54, "newton_iterations must be between 1 and 1000") \
+    X(DRAPE_MESSAGE_WORLD_COLLIDER_CAPACITY, 60, "collider_capacity must be at most 4096") \
+    X(DRAPE_MESSAGE_COLLIDER_CAPACITY_USED, 61, "the world's collider capacity is used up") \
+    X(DRAPE_MESSAGE_COLLIDER_SHAPE, 62, "shape must be one of the DRAPE_COLLIDER_* values") \
+    X(DRAPE_MESSAGE_COLLIDER_NOT_FINITE, 63, "the collider's geometry holds a NaN or an infinity, or is too large") \
+    X(DRAPE_MESSAGE_COLLIDER_RADIUS, 64, "radius must be finite and > 0") \
+    X(DRAPE_MESSAGE_COLLIDER_NORMAL, 65, "the plane's normal must be a unit vector") \
+    X(DRAPE_MESSAGE_COLLIDER_SEGMENT, 66, "the capsule's ends a and b must differ") \
+    X(DRAPE_MESSAGE_COLLIDER_BOX, 67, "half_extents must be > 0 and the axes orthonormal") \
+    X(DRAPE_MESSAGE_COLLIDER_FRICTION, 68, "friction must be finite and >= 0, or DRAPE_FRICTION_MATERIAL") \
+    X(DRAPE_MESSAGE_COLLIDER_HANDLE, 69, "the collider handle is null, stale or from another world") \
+    X(DRAPE_MESSAGE_COLLIDER_POSE, 90, "the pose's rotation must be orthonormal and right-handed, its translation finite") \
+    X(DRAPE_MESSAGE_MATERIAL_CONTACT, 91, "material thickness must be finite and > 0, friction finite and >= 0")
 
 /// The id of each message of DRAPE_MESSAGES.
 #define DRAPE_MESSAGE_ENUM_ENTRY(id, number, text) id = number,
@@ -283,6 +302,7 @@ typedef struct drape_world_def {
     uint32_t worker_count;        ///< distinct worker indices the task callbacks may pass, >= 1
     int32_t vector_instructions;  ///< DRAPE_VECTORS_AUTO (default) or DRAPE_VECTORS_BASELINE
     uint32_t internal_value;      ///< set by drape_default_world_def(); do not touch
+    uint32_t collider_capacity;   ///< colliders alive at once, <= 4096 (default 16)
 } drape_world_def;
 
 /// Material of the paper's eq. 3: mass and damping densities and the tensors Phi, Psi, Theta.
@@ -292,6 +312,8 @@ typedef struct drape_material {
     drape_real metric[3];    ///< Phi as [11, 12, 22] in J/m^2, >= 0: resistance to metric change
     drape_real curvature[3]; ///< Psi as [11, 12, 22] in J, >= 0: resistance to curvature change
     drape_real coupling[3];  ///< Theta as [11, 12, 22] in J/m, any sign: couples metric and curvature
+    drape_real thickness;    ///< collision distance to colliders in m, > 0 (default 0.01)
+    drape_real friction;     ///< Coulomb coefficient against colliders, >= 0 (default 0.3)
 } drape_material;
 
 /// A rectangular surface. Get one from drape_default_surface_def().
@@ -400,13 +422,13 @@ typedef struct drape_world_counters {
 /// The opaque world; it lives inside the caller's memory block.
 typedef struct drape_world drape_world;
 
-/// Defaults: 16 surfaces, 16384 nodes, 1024 constraints, gravity (0, -9.8, 0), no fluid.
+/// Defaults: 16 surfaces, 16384 nodes, 1024 constraints, 16 colliders, gravity (0, -9.8, 0), no fluid.
 DRAPE_API drape_world_def drape_default_world_def(void);
 /// Defaults: a 20 x 20 flat sheet of 1 m x 1 m in the x-y plane, the default material, inward borders, Euler,
 /// 1 substep (at most 64), sleep below 0.02 m/s, no speed clamp, no custom effect; for the semi-implicit
 /// scheme CG to a relative residual of 1e-4 in at most 50 iterations.
 DRAPE_API drape_surface_def drape_default_surface_def(void);
-/// Defaults: density 0.2 kg/m^2, damping 0, metric 2000 J/m^2, curvature 0.5 J, coupling 0.
+/// Defaults: density 0.2 kg/m^2, damping 0, metric 2000 J/m^2, curvature 0.5 J, coupling 0, thickness 0.01 m, friction 0.3.
 DRAPE_API drape_material drape_default_material(void);
 /// Defaults: node [0, 0], held at rest for the whole run.
 DRAPE_API drape_pin_def drape_default_pin_def(void);
@@ -490,6 +512,63 @@ DRAPE_API drape_result drape_surface_teleport(drape_world* world, drape_surface_
 DRAPE_API drape_result drape_surface_wake(drape_world* world, drape_surface_id surface);
 /// Removes every pin and force of the surface.
 DRAPE_API drape_result drape_surface_clear_constraints(drape_world* world, drape_surface_id surface);
+
+/* ---- colliders ---- */
+
+/// Collider shapes (drape_collider_def.shape).
+#define DRAPE_COLLIDER_PLANE 0   ///< point and unit normal; the normal points to the free side
+#define DRAPE_COLLIDER_SPHERE 1  ///< center and radius
+#define DRAPE_COLLIDER_CAPSULE 2 ///< segment a-b and radius
+#define DRAPE_COLLIDER_BOX 3     ///< center, half_extents along three orthonormal axes
+
+/// friction value of a collider that takes each surface's material friction.
+#define DRAPE_FRICTION_MATERIAL (-1)
+
+/// A rigid collider, in world coordinates at its reference pose. Get one from drape_default_collider_def().
+typedef struct drape_collider_def {
+    int32_t shape;            ///< DRAPE_COLLIDER_*
+    drape_real point[3];      ///< plane: a point of the plane
+    drape_real normal[3];     ///< plane: unit normal, towards the free side
+    drape_real center[3];     ///< sphere and box: the center
+    drape_real a[3], b[3];    ///< capsule: the ends of its segment (distinct)
+    drape_real radius;        ///< sphere and capsule: > 0
+    drape_real half_extents[3]; ///< box: > 0 along each axis
+    drape_real axes[9];       ///< box: three orthonormal axes, one a row (default the world axes)
+    drape_real friction;      ///< Coulomb coefficient >= 0, or DRAPE_FRICTION_MATERIAL (default)
+    uint32_t internal_value;  ///< set by drape_default_collider_def(); do not touch
+} drape_collider_def;
+
+/// A collider handle: slot index + 1, a generation and the owning world's tag (as a surface's). All zero is null.
+typedef struct drape_collider_id {
+    uint32_t index1;
+    uint32_t generation;
+    uint32_t world_tag;
+} drape_collider_id;
+
+/// Defaults: a sphere of radius 0.5 at the origin (plane normal +y, capsule from the origin to
+/// (0, 1, 0), box half extents 0.5 on the world axes), friction DRAPE_FRICTION_MATERIAL.
+DRAPE_API drape_collider_def drape_default_collider_def(void);
+/// Creates a collider at its reference pose (identity); uses one unit of collider_capacity.
+/// Every surface keeps material.thickness from it (docs/scenes.md, environment.colliders, states the contract).
+DRAPE_API drape_result drape_collider_create(drape_world* world, const drape_collider_def* def,
+                                             drape_collider_id* out_collider);
+/// Destroys a collider; its handle becomes stale.
+DRAPE_API drape_result drape_collider_destroy(drape_world* world, drape_collider_id collider);
+/// 1 if the handle names a live collider of this world, else 0.
+DRAPE_API int32_t drape_collider_is_valid(const drape_world* world, drape_collider_id collider);
+/// Sets the pose the collider has at the end of the next drape_world_step: x -> R x + t applied
+/// to the def's geometry (R row-major, orthonormal, right-handed; NULL for the identity). Over
+/// that step it moves from its previous pose with constant velocity, and drags cloth by friction.
+/// Before the first step after its creation, the pose is where it starts (no motion).
+DRAPE_API drape_result drape_collider_set_pose(drape_world* world, drape_collider_id collider,
+                                               const drape_real rotation[9], const drape_real translation[3]);
+/// The collider's geometry at its current pose, in world coordinates, as a def (for drawing).
+DRAPE_API drape_result drape_collider_get_geometry(const drape_world* world, drape_collider_id collider,
+                                                   drape_collider_def* geometry);
+/// Writes the handles of the live colliders in slot order (creation order in a world that never
+/// destroyed one) into ids, up to capacity; *count gets the number of live colliders.
+DRAPE_API drape_result drape_world_get_colliders(const drape_world* world, drape_collider_id* ids,
+                                                 size_t capacity, size_t* count);
 
 #ifdef __cplusplus
 }

@@ -24,7 +24,7 @@ extern "C" {
 /// log callback also gained the message id). Before 1.0 a minor version may also add fields
 /// at the end of a def or info struct (0.2: drape_world_def.vector_instructions and
 /// drape_world_counters.avx2_kernels): check library_version against the header you built with.
-#define DRAPE_API_TABLE_VERSION 3u
+#define DRAPE_API_TABLE_VERSION 4u
 
 #ifdef DRAPE_DOUBLE
 #define drape_get_api_table drape_get_api_table_f64
@@ -123,6 +123,24 @@ typedef struct drape_api_table {
     /* version 3 */
     /// drape_message_string.
     const char* (*message_string)(int32_t message);
+    /* version 4 */
+    /// drape_default_collider_def.
+    drape_collider_def (*default_collider_def)(void);
+    /// drape_collider_create.
+    drape_result (*collider_create)(drape_world* world, const drape_collider_def* def, drape_collider_id* out_collider);
+    /// drape_collider_destroy.
+    drape_result (*collider_destroy)(drape_world* world, drape_collider_id collider);
+    /// drape_collider_is_valid.
+    int32_t (*collider_is_valid)(const drape_world* world, drape_collider_id collider);
+    /// drape_collider_set_pose.
+    drape_result (*collider_set_pose)(drape_world* world, drape_collider_id collider, const drape_real rotation[9],
+                                      const drape_real translation[3]);
+    /// drape_collider_get_geometry.
+    drape_result (*collider_get_geometry)(const drape_world* world, drape_collider_id collider,
+                                          drape_collider_def* geometry);
+    /// drape_world_get_colliders.
+    drape_result (*world_get_colliders)(const drape_world* world, drape_collider_id* ids, size_t capacity,
+                                        size_t* count);
     /* Later versions append their functions here, never above. */
 } drape_api_table;
 

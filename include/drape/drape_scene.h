@@ -18,6 +18,7 @@ extern "C" {
 #define drape_scene_build drape_scene_build_f64
 #define drape_scene_format_error drape_scene_format_error_f64
 #define drape_scene_result_string drape_scene_result_string_f64
+#define drape_scene_move_colliders drape_scene_move_colliders_f64
 #endif
 
 /// Results of the scene loader; DRAPE_SCENE_OK is zero.
@@ -37,6 +38,8 @@ typedef enum drape_scene_result {
 #define DRAPE_SCENE_MAX_DEPTH 32
 /// Scene errors drape-run lists for one file (a good capacity for drape_scene_parse_all_errors).
 #define DRAPE_SCENE_MAX_ERRORS 20
+/// Colliders a scene file may list (environment.colliders).
+#define DRAPE_SCENE_MAX_COLLIDERS 256
 /// Alignment the workspace must have.
 #define DRAPE_SCENE_WORKSPACE_ALIGNMENT 8
 
@@ -65,6 +68,9 @@ typedef struct drape_scene {
     int32_t resolution_column;     ///< its column
     int32_t time_step_line;        ///< where the file gives simulation.time_step (1 when absent), for messages
     int32_t time_step_column;      ///< its column
+    int32_t collider_count;        ///< colliders of environment.colliders
+    const void* internal_colliders; ///< the colliders, inside the workspace; do not touch
+    const void* internal_keys;     ///< their motion keyframes, inside the workspace; do not touch
 } drape_scene;
 
 /// Size query: tokenises the text and gives the workspace bytes drape_scene_parse needs.
@@ -91,6 +97,11 @@ DRAPE_API drape_scene_result drape_scene_parse_all_errors(const char* text, size
 DRAPE_API drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, size_t bytes,
                                                drape_world** out_world, drape_surface_id* out_surface,
                                                drape_scene_error* error);
+
+/// Sets the pose of each collider of the scene's world (built by drape_scene_build) that has a
+/// "motion" to its offset at time seconds; call it before each drape_world_step with the time the
+/// step ends at, so that the colliders move along their keyframes with their velocity.
+DRAPE_API drape_scene_result drape_scene_move_colliders(const drape_scene* scene, drape_world* world, double time);
 
 /// Writes "file:line:column: path: message" (or "file:line:column: message" when path is empty,
 /// "file: message" when there is no line) into out; returns the length it needed, like snprintf.

@@ -891,6 +891,17 @@ static int render_frame(const drape_render_options* options, const float* xyz, i
     shading shading_model;
     make_shading(options, &v, &shading_model);
     draw_grid(&target, &v, &shading_model, xyz, m, n);
+    for (int32_t i = 0; i < options->mesh_count && options->meshes != NULL; ++i) {
+        const drape_render_mesh* mesh = &options->meshes[i];
+        if (mesh->xyz == NULL || mesh->m < 2 || mesh->n < 2) {
+            continue;
+        }
+        shading mesh_shading = shading_model;
+        mesh_shading.front_albedo = v3(srgb_to_linear(mesh->color[0]), srgb_to_linear(mesh->color[1]),
+                                       srgb_to_linear(mesh->color[2]));
+        mesh_shading.back_albedo = mesh_shading.front_albedo;
+        draw_grid(&target, &v, &mesh_shading, mesh->xyz, mesh->m, mesh->n);
+    }
 
     /* Box filter the supersamples down to the output pixels. */
     uint32_t count = (uint32_t)(s * s);
@@ -1010,4 +1021,82 @@ int drape_render_png_file(const char* path, const float* xyz, int32_t m, int32_t
 {
     const float* frames[1] = {xyz};
     return drape_render_png_strip(path, frames, 1, m, n, width, height, error, error_size);
+}
+
+int drape_render_scene_png(const char* path, const float* xyz, int32_t m, int32_t n, const drape_render_mesh* meshes,
+                           int32_t mesh_count, const float* floor_height, int32_t width, int32_t height, char* error,
+                           size_t error_size)
+{
+    if (path == NULL || path[0] == '\0') {
+        drape_sample_set_error(error, error_size, "render: no file name given");
+        return 1;
+    }
+    if (!grid_is_valid(xyz, m, n, error, error_size)) {
+        return 1;
+    }
+    if (!size_is_valid(width, height) || mesh_count < 0 || (mesh_count > 0 && meshes == NULL)) {
+        drape_sample_set_error(error, error_size, "render: bad image size or meshes");
+        return 1;
+    }
+    drape_render_options options;
+    drape_render_default_options(&options);
+    options.meshes = meshes;
+    options.mesh_count = mesh_count;
+    const float* sets[66];
+    int64_t counts[66];
+    int32_t set_count = 0;
+    sets[set_count] = xyz;
+    counts[set_count++] = (int64_t)m * n;
+    float low[3], high[3];
+    if (drape_render_bounds(sets, 1, m * n, low, high) == 0) {
+        drape_sample_set_error(error, error_size, "render: no node has finite coordinates, nothing to frame");
+        return 1;
+    }
+    for (int32_t i = 0; i < mesh_count && set_count < 64; ++i) {
+        if (!meshes[i].frame || meshes[i].xyz == NULL) {
+            continue;
+        }
+        float mesh_low[3], mesh_high[3];
+        const float* one[1] = {meshes[i].xyz};
+        if (drape_render_bounds(one, 1, meshes[i].m * meshes[i].n, mesh_low, mesh_high) == 0) {
+            continue;
+        }
+        for (int c = 0; c < 3; ++c) {
+            low[c] = fminf(low[c], mesh_low[c]);
+            high[c] = fmaxf(high[c], mesh_high[c]);
+        }
+        sets[set_count] = meshes[i].xyz;
+        counts[set_count++] = (int64_t)meshes[i].m * meshes[i].n;
+    }
+    float extent = fmaxf(high[0] - low[0], fmaxf(high[1] - low[1], high[2] - low[2]));
+    float floor_y = floor_height != NULL && isfinite(*floor_height) ? *floor_height : low[1] - 0.04f * extent;
+    float floor_corners[4 * 3] = {low[0], floor_y, low[2], high[0], floor_y, low[2],
+                                  low[0], floor_y, high[2], high[0], floor_y, high[2]};
+    sets[set_count] = floor_corners;
+    counts[set_count++] = 4;
+    float direction[3];
+    const float* frames[1] = {xyz};
+    drape_render_default_view(frames, 1, m, n, direction);
+    if (fit_camera(sets, counts, set_count, v3_load(direction), (float)width / (float)height, &options.camera) != 0) {
+        drape_sample_set_error(error, error_size, "render: cannot frame the scene (coordinates too large?)");
+        return 1;
+    }
+    options.floor_height = floor_y;
+    size_t rgb_size = drape_render_image_bytes(width, height);
+    size_t scratch_size = drape_render_scratch_bytes(&options, width, height);
+    uint8_t* rgb = (uint8_t*)malloc(rgb_size);
+    void* scratch = malloc(scratch_size);
+    int status = 2;
+    if (rgb == NULL || scratch == NULL) {
+        drape_sample_set_error(error, error_size, "render: out of memory for a %ldx%ld image", (long)width, (long)height);
+    } else {
+        status = drape_render_rgb(&options, xyz, m, n, width, height, rgb, rgb_size, scratch, scratch_size, error,
+                                  error_size);
+        if (status == 0) {
+            status = drape_png_write_rgb(path, rgb, width, height, DRAPE_PNG_COMPRESSED, error, error_size);
+        }
+    }
+    free(scratch);
+    free(rgb);
+    return status;
 }

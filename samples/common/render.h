@@ -23,6 +23,14 @@ typedef struct drape_render_camera {
     float vertical_fov_degrees; ///< full vertical field of view, in (0, 170]
 } drape_render_camera;
 
+/// An extra grid drawn with the cloth (a collider, a prop), node k + m l at xyz[3 (k + m l)], one colour.
+typedef struct drape_render_mesh {
+    const float* xyz;
+    int32_t m, n;   ///< at least 2 x 2
+    float color[3]; ///< sRGB 0..1, both sides
+    int32_t frame;  ///< nonzero: drape_render_scene_png keeps it in the picture (framing)
+} drape_render_mesh;
+
 /// How a frame is drawn: fill with drape_render_default_options, then place the camera (drape_render_frame_options).
 typedef struct drape_render_options {
     drape_render_camera camera; ///< the camera; the default looks at the origin from +z
@@ -35,6 +43,8 @@ typedef struct drape_render_options {
     int32_t shadow;             ///< nonzero: a soft shadow straight below the cloth on the floor
     float floor_height;         ///< y of the floor plane that receives the shadow
     int32_t supersample;        ///< samples per pixel along each axis, 1..4 (antialiasing)
+    const drape_render_mesh* meshes; ///< extra grids drawn after the cloth (default none)
+    int32_t mesh_count;
 } drape_render_options;
 
 /// Fills options with the default look: warm red front, darker wine back, light grey-blue backdrop.
@@ -84,6 +94,12 @@ int drape_render_png_file(const char* path, const float* xyz, int32_t m, int32_t
 /// Writes frames side by side into one PNG, (frame_count * frame_width) x frame_height, one camera framing all.
 int drape_render_png_strip(const char* path, const float* const* frames, int32_t frame_count, int32_t m, int32_t n,
                            int32_t frame_width, int32_t frame_height, char* error, size_t error_size);
+
+/// Renders grid xyz and the meshes to a PNG file, the camera framing the cloth and the meshes marked
+/// frame, the floor shadow at *floor_height (NULL: just below them all); 0, or nonzero with a message.
+int drape_render_scene_png(const char* path, const float* xyz, int32_t m, int32_t n, const drape_render_mesh* meshes,
+                           int32_t mesh_count, const float* floor_height, int32_t width, int32_t height, char* error,
+                           size_t error_size);
 
 #ifdef __cplusplus
 }

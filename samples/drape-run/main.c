@@ -2,10 +2,12 @@
  * Exit codes: 0 done, 1 usage or I/O error, 2 JSON syntax error, 3 scene error, 4 simulation failure. */
 #include "drape/drape.h"
 #include "drape/drape_scene.h"
+#include "collider_mesh.h"
 #include "obj_export.h"
 #include "render.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -261,6 +263,58 @@ static int write_dump(const run* r) {
     return EXIT_DONE;
 }
 
+/* The colliders as grey meshes: horizontal planes become the floor that takes the shadow, other
+ * planes a square around the cloth. meshes and storage hold DRAPE_SCENE_MAX_COLLIDERS colliders. */
+static int32_t collider_meshes(const run* r, const float* xyz, drape_render_mesh* meshes, float* storage,
+                               float* floor_height, int* has_floor) {
+    drape_collider_id ids[DRAPE_SCENE_MAX_COLLIDERS];
+    size_t count = 0;
+    size_t i;
+    int32_t mesh_count = 0;
+    float low[3] = {0, 0, 0}, high[3] = {0, 0, 0}, focus[3];
+    const float* frames[1] = {xyz};
+    *has_floor = 0;
+    if (r->scene->collider_count == 0 ||
+        drape_world_get_colliders(r->world, ids, DRAPE_SCENE_MAX_COLLIDERS, &count) != DRAPE_OK) {
+        return 0;
+    }
+    drape_render_bounds(frames, 1, r->m * r->n, low, high);
+    for (i = 0; i < 3; i++) {
+        focus[i] = (low[i] + high[i]) / 2;
+    }
+    for (i = 0; i < count && i < DRAPE_SCENE_MAX_COLLIDERS; i++) {
+        drape_collider_def g;
+        drape_collider_grid grids[DRAPE_COLLIDER_MESH_GRIDS];
+        float* own = storage + i * DRAPE_COLLIDER_MESH_FLOATS;
+        int32_t k, made;
+        float extent = 3 * fmaxf(high[0] - low[0], fmaxf(high[1] - low[1], high[2] - low[2]));
+        if (drape_collider_get_geometry(r->world, ids[i], &g) != DRAPE_OK) {
+            continue;
+        }
+        if (g.shape == DRAPE_COLLIDER_PLANE && g.normal[1] > 0.99f) {
+            float y = (float)g.point[1] - ((float)g.normal[0] * (focus[0] - (float)g.point[0]) +
+                                           (float)g.normal[2] * (focus[2] - (float)g.point[2])) / (float)g.normal[1];
+            if (!*has_floor || y > *floor_height) {
+                *floor_height = y;
+            }
+            *has_floor = 1;
+            continue;
+        }
+        made = drape_collider_mesh(&g, focus, extent, own, grids);
+        for (k = 0; k < made; k++) {
+            drape_render_mesh* mesh = &meshes[mesh_count++];
+            mesh->xyz = grids[k].xyz;
+            mesh->m = grids[k].m;
+            mesh->n = grids[k].n;
+            mesh->color[0] = 0.62f;
+            mesh->color[1] = 0.64f;
+            mesh->color[2] = 0.68f;
+            mesh->frame = g.shape != DRAPE_COLLIDER_PLANE;
+        }
+    }
+    return mesh_count;
+}
+
 static int write_png(const run* r) {
     size_t count = 3 * (size_t)r->m * (size_t)r->n;
     float* xyz = (float*)malloc(count * sizeof *xyz);
@@ -274,7 +328,28 @@ static int write_png(const run* r) {
     for (i = 0; i < count; i++) {
         xyz[i] = (float)r->xyz[i];
     }
-    failed = drape_render_png_file(r->o->png, xyz, r->m, r->n, PNG_WIDTH, PNG_HEIGHT, error, sizeof error);
+    if (r->scene->collider_count > 0) {
+        size_t colliders = (size_t)r->scene->collider_count;
+        drape_render_mesh* meshes = (drape_render_mesh*)malloc(colliders * DRAPE_COLLIDER_MESH_GRIDS * sizeof *meshes);
+        float* storage = (float*)malloc(colliders * DRAPE_COLLIDER_MESH_FLOATS * sizeof *storage);
+        float floor_height = 0;
+        int has_floor = 0;
+        int32_t mesh_count;
+        if (meshes == NULL || storage == NULL) {
+            free(meshes);
+            free(storage);
+            free(xyz);
+            fprintf(stderr, "drape-run: %s: out of memory for the picture\n", r->o->png);
+            return EXIT_USAGE;
+        }
+        mesh_count = collider_meshes(r, xyz, meshes, storage, &floor_height, &has_floor);
+        failed = drape_render_scene_png(r->o->png, xyz, r->m, r->n, meshes, mesh_count, has_floor ? &floor_height : NULL,
+                                        PNG_WIDTH, PNG_HEIGHT, error, sizeof error);
+        free(meshes);
+        free(storage);
+    } else {
+        failed = drape_render_png_file(r->o->png, xyz, r->m, r->n, PNG_WIDTH, PNG_HEIGHT, error, sizeof error);
+    }
     free(xyz);
     if (failed) {
         fprintf(stderr, "drape-run: %s: %s\n", r->o->png, error);
@@ -307,7 +382,15 @@ static int simulate(run* r, double* seconds) {
     code = write_frame(r, 0);
     for (i = 1; i <= iterations && code == EXIT_DONE; i++) {
         double start = now_seconds();
-        drape_result result = drape_world_step(r->world, r->scene->time_step);
+        drape_result result = DRAPE_OK;
+        /* Colliders with a "motion" take the pose of the time this step ends at. */
+        if (r->scene->collider_count > 0 &&
+            drape_scene_move_colliders(r->scene, r->world, (double)i * (double)r->scene->time_step) != DRAPE_SCENE_OK) {
+            result = DRAPE_ERROR_INVALID_ARGUMENT;
+        }
+        if (result == DRAPE_OK) {
+            result = drape_world_step(r->world, r->scene->time_step);
+        }
         *seconds += now_seconds() - start;
         if (result != DRAPE_OK) {
             code = step_error(r, i, result);

@@ -1,5 +1,6 @@
 /* API fuzzer: the input bytes are a program of core API calls (create, destroy, pin, force, step,
- * read, set_positions, set_velocities, teleport, gravity, fluid, wake, ...) on two worlds, with
+ * read, set_positions, set_velocities, teleport, gravity, fluid, wake, colliders: create, destroy,
+ * set_pose, get_geometry, is_valid, list ...) on two worlds, with
  * random and hostile arguments: NaN, infinities, huge and denormal values, stale, forged and
  * foreign handles, null pointers, short and long buffers, custom effects that write NaN.
  * And the sequences of the 0.3 contracts (include/drape/drape.h):
@@ -46,7 +47,7 @@
 #define MAX_NESTED_STEPS 8     /* steps of the other world from inside a callback, per program */
 #define MAX_SIDE 24
 #define MAX_CALLS 256
-#define OPS 24 /* kinds of call: op % OPS */
+#define OPS 26 /* kinds of call: op % OPS */
 #define MAX_STEPS 48
 #define SCRATCH_REALS (3 * WORLD_NODES + 16)
 
@@ -168,6 +169,10 @@ typedef struct fuzz_world {
     int32_t count;
     drape_surface_id graveyard[GRAVEYARD]; /* more dead handles (a ring) */
     int32_t buried;
+    drape_collider_id colliders[MAX_HANDLES]; /* every collider handle it gave out (dead ones stay) */
+    int32_t collider_alive[MAX_HANDLES];
+    int32_t collider_count;
+    int32_t colliders_live;
 } fuzz_world;
 
 static void bury(fuzz_world* w, drape_surface_id h)
@@ -767,6 +772,9 @@ static void recreate_world(fuzz_world* w, int call, drape_real* scratch)
     w->world = again;
     w->destroyed = 0;
     for (int32_t i = 0; i < w->count; ++i) w->alive[i] = 0;
+    /* The old collider handles stay in the model, dead: the new world must not answer to them. */
+    for (int32_t i = 0; i < w->collider_count; ++i) w->collider_alive[i] = 0;
+    w->colliders_live = 0;
     check_all_dead(w, call, scratch);
     /* A surface in the new world takes slot 1 again: a different handle from the old ones there. */
     drape_surface_def def = drape_default_surface_def();
@@ -842,6 +850,137 @@ static void call_a_copy(const fuzz_world* w, int call, drape_real* scratch)
         if (drape_surface_is_valid(copy, w->handles[i])) violated("a handle is valid in a copy of its world", call);
     if (memcmp(memory, w->memory, w->bytes) != 0) violated("calls on a copied block wrote to it (or the world changed)", call);
     free(memory);
+}
+
+/* A collider handle: one the world gave out (live or not), one of the other world's, or forged. */
+static drape_collider_id take_collider(input* in, const fuzz_world* w, const fuzz_world* other)
+{
+    const uint8_t kind = take_byte(in) % 8;
+    const uint8_t pick = take_byte(in);
+    if (kind <= 4 && w->collider_count > 0) return w->colliders[pick % w->collider_count];
+    if (kind == 5 && other->collider_count > 0) return other->colliders[pick % other->collider_count];
+    drape_collider_id h;
+    h.index1 = kind == 6 ? 0 : (uint32_t)take_byte(in) % 20;
+    h.generation = take_byte(in);
+    h.world_tag = kind == 6 ? 0 : (w->collider_count > 0 ? w->colliders[0].world_tag : take_u32(in));
+    return h;
+}
+
+static int32_t live_collider(const fuzz_world* w, drape_collider_id h)
+{
+    for (int32_t i = 0; i < w->collider_count; ++i)
+        if (w->collider_alive[i] && w->colliders[i].index1 == h.index1 && w->colliders[i].generation == h.generation &&
+            w->colliders[i].world_tag == h.world_tag)
+            return i;
+    return -1;
+}
+
+/* A collider def: sensible most of the time, any field hostile now and then. */
+static drape_collider_def take_collider_def(input* in)
+{
+    drape_collider_def def = drape_default_collider_def();
+    const uint8_t how = take_byte(in);
+    def.shape = how % 8 == 0 ? take_int(in, 4) : (int32_t)(how % 4);
+    if (how % 16 == 1) def.internal_value = take_u32(in);
+    const int hostile = take_byte(in) % 4 == 0;
+    drape_real* fields[] = {def.point, def.normal, def.center, def.a, def.b, def.half_extents};
+    for (int f = 0; f < 6; ++f)
+        for (int a = 0; a < 3; ++a)
+            fields[f][a] = hostile ? take_real(in) : (drape_real)((int)take_byte(in) % 5 - 2) / 2;
+    if (!hostile) {
+        /* Mostly valid: a unit normal, positive extents, distinct capsule ends. */
+        def.normal[0] = 0;
+        def.normal[1] = take_byte(in) % 2 ? 1 : -1;
+        def.normal[2] = 0;
+        for (int a = 0; a < 3; ++a) def.half_extents[a] = (drape_real)(1 + take_byte(in) % 4) / 4;
+        def.b[1] = def.a[1] + 1;
+    }
+    def.radius = hostile ? take_real(in) : (drape_real)(1 + take_byte(in) % 8) / 8;
+    def.friction = take_byte(in) % 4 == 0 ? take_real(in) : DRAPE_FRICTION_MATERIAL;
+    if (take_byte(in) % 8 == 0) take_rotation(in, def.axes);
+    return def;
+}
+
+static int geometry_finite(const drape_collider_def* g)
+{
+    const drape_real* fields[] = {g->point, g->normal, g->center, g->a, g->b, g->half_extents};
+    for (int f = 0; f < 6; ++f)
+        if (!all_finite(fields[f], 3)) return 0;
+    return all_finite(g->axes, 9) && isfinite(g->radius) && isfinite(g->friction);
+}
+
+/* One collider call, checked against the model of live collider handles. */
+static void collider_call(input* in, fuzz_world* w, const fuzz_world* other, drape_world* world, int world_live,
+                          int call)
+{
+    const uint8_t sub = take_byte(in) % 6;
+    drape_collider_id h = take_collider(in, w, other);
+    const int32_t index = world_live ? live_collider(w, h) : -1;
+    drape_result r = DRAPE_OK;
+    switch (sub) {
+    case 0: { /* create */
+        drape_collider_def def = take_collider_def(in);
+        drape_collider_id id;
+        r = drape_collider_create(world, take_byte(in) % 32 == 0 ? NULL : &def, &id);
+        if (r == DRAPE_OK) {
+            if (!world_live) violated("a collider was created in a NULL or dead world", call);
+            const int round = def.shape == DRAPE_COLLIDER_SPHERE || def.shape == DRAPE_COLLIDER_CAPSULE;
+            if (def.shape < 0 || def.shape > 3 || (round && !(isfinite(def.radius) && def.radius > 0)) ||
+                !isfinite(def.friction))
+                violated("a collider with a bad shape, radius or friction was accepted", call);
+            if (w->colliders_live >= 16) violated("a collider beyond the capacity was accepted", call);
+            if (w->collider_count < MAX_HANDLES) {
+                w->colliders[w->collider_count] = id;
+                w->collider_alive[w->collider_count] = 1;
+                w->collider_count += 1;
+            }
+            w->colliders_live += 1;
+        } else if (world_live && id.index1 != 0) {
+            violated("a refused collider left a handle", call);
+        }
+        break;
+    }
+    case 1: /* destroy */
+        r = drape_collider_destroy(world, h);
+        if ((r == DRAPE_OK) != (index >= 0)) violated("collider destroy disagrees with the model", call);
+        if (r == DRAPE_OK) {
+            w->collider_alive[index] = 0;
+            w->colliders_live -= 1;
+        }
+        break;
+    case 2: { /* set_pose */
+        drape_real rotation[9], translation[3];
+        take_rotation(in, rotation);
+        take_translation(in, translation);
+        const int identity = take_byte(in) % 4 == 0;
+        r = drape_collider_set_pose(world, h, identity ? NULL : rotation, translation);
+        if (r == DRAPE_OK && (index < 0 || !all_finite(translation, 3) || (!identity && !all_finite(rotation, 9))))
+            violated("a collider pose with a bad handle or non-finite numbers was accepted", call);
+        break;
+    }
+    case 3: { /* geometry */
+        drape_collider_def g;
+        r = drape_collider_get_geometry(world, h, &g);
+        if ((r == DRAPE_OK) != (index >= 0)) violated("collider geometry disagrees with the model", call);
+        if (r == DRAPE_OK && !geometry_finite(&g)) violated("a collider's geometry is not finite", call);
+        break;
+    }
+    case 4: /* validity */
+        if (drape_collider_is_valid(world, h) != (index >= 0)) violated("collider is_valid disagrees with the model", call);
+        break;
+    default: { /* list */
+        drape_collider_id ids[20];
+        size_t count = 0;
+        const size_t capacity = take_byte(in) % 21;
+        r = drape_world_get_colliders(world, ids, capacity, &count);
+        if (world_live && (r != DRAPE_OK || count != (size_t)w->colliders_live))
+            violated("the world lists a different number of colliders", call);
+        for (size_t i = 0; r == DRAPE_OK && i < count && i < capacity; ++i)
+            if (live_collider(w, ids[i]) < 0) violated("the world lists a collider the model calls dead", call);
+        break;
+    }
+    }
+    if (!world_live && r == DRAPE_OK && sub != 4) violated("a collider call on a NULL or dead world succeeded", call);
 }
 
 static void run_program(const uint8_t* data, size_t size)
@@ -1078,6 +1217,8 @@ static void run_program(const uint8_t* data, size_t size)
                     if (drape_surface_is_valid(w->world, w->handles[i])) violated("a handle outlived its world", call);
                     w->alive[i] = 0;
                 }
+                for (int32_t i = 0; i < w->collider_count; ++i) w->collider_alive[i] = 0;
+                w->colliders_live = 0;
             }
             break;
         case 18: { /* a surface whose effect calls back into its world, then a step */
@@ -1260,6 +1401,11 @@ static void run_program(const uint8_t* data, size_t size)
             r = step_and_check(w, world, (drape_real)1e-4, &snaps[w == &worlds[1]], call, scratch, &failures);
             break;
         }
+        case 24:
+        case 25: /* colliders (they change no surface, so a refused call must leave both worlds as they were) */
+            collider_call(&in, w, other, world, world_live, call);
+            r = DRAPE_OK;
+            break;
         default: break;
         }
         /* A call that failed changed nothing, in either world. */

@@ -1,0 +1,43 @@
+/* Contact between a surface's nodes and the world's colliders (the contract: docs/scenes.md, environment.colliders).
+ *
+ * Method: a position projection and a velocity filter after each substep's update, on the nodes
+ * alone, so it works the same after any integrator (Bridson et al. 2002 apply their
+ * repulsions and friction to the velocities in the same spirit). For each node within
+ * thickness of a collider at the end of the substep:
+ * - projection: the node moves out along the collider's outward normal to thickness. A node
+ *   found inside the collider is first traced back along its relative motion over the substep
+ *   (its start mapped by the collider's motion); if it entered this substep, it leaves through
+ *   the face where it entered, not the nearest one, so a fast collider pushes cloth ahead of
+ *   itself instead of swallowing it (swept test);
+ * - velocity: relative to the collider's velocity at that point, the normal part into the
+ *   collider is removed (dvn), and the tangential part obeys Coulomb: it stops when its size is
+ *   at most friction * dvn (static), else it shrinks by friction * dvn (kinetic). The change of
+ *   the tangential velocity also corrects this substep's tangential displacement, so a node at
+ *   static rest does not creep, and a moving collider carries the cloth.
+ * Broad phase: each band's bounding box against each collider's bound over the substep; a far
+ * collider costs one box test per band and substep. */
+#ifndef DRAPE_CONTACT_H
+#define DRAPE_CONTACT_H
+
+#include "collider.h"
+#include "surface.h"
+
+/// Where a substep lies in its world step.
+typedef struct contact_substep {
+    double alpha0, alpha1; ///< fractions of the step at the substep's start and end, 0 <= alpha0 < alpha1 <= 1
+    drape_real h;          ///< the substep
+} contact_substep;
+
+/// The contact hook: projects nodes [first, last) of s out of every collider and filters their
+/// velocities, for the state after a substep's update (x y z and v of the substep's end; Verlet's
+/// w too). Any integrator calls it once per substep after its update and before the pins (the
+/// implicit one after its solve; pass the nodes of one band per call to run bands in parallel:
+/// it touches only those nodes). Returns a bound of the kinetic energy moving colliders may have
+/// added (for the guard's budget).
+double drape_contact_apply(const struct drape_world* world, surface* s, int32_t first, int32_t last,
+                           const contact_substep* substep);
+
+/// 1 if collider c (over the current step) may come within thickness of the surface s.
+int drape_contact_may_touch(const surface* s, const collider* c);
+
+#endif

@@ -1,0 +1,605 @@
+/* Colliders: nodes stay outside every shape at every step (resting, sliding, moving colliders, a
+ * sheet dropped from 2 m) with every integrator; Coulomb friction on an inclined plane; a fast
+ * sphere pushes a hanging sheet without tunnelling; a moving floor carries the cloth; bad
+ * definitions are refused with nothing changed; a far collider changes no byte. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+
+#include <cmocka.h>
+
+#include "support.h"
+#include "task_pool.h"
+
+#define THICKNESS 0.02
+
+/* ---- the test's own distances, in double ---- */
+
+static double dot3d(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* Signed distance from x to the collider's surface (negative inside), from its geometry. */
+static double distance(const drape_collider_def* g, const double* x)
+{
+    double d[3];
+    switch (g->shape) {
+    case DRAPE_COLLIDER_PLANE:
+        for (int a = 0; a < 3; ++a) d[a] = x[a] - (double)g->point[a];
+        return d[0] * (double)g->normal[0] + d[1] * (double)g->normal[1] + d[2] * (double)g->normal[2];
+    case DRAPE_COLLIDER_SPHERE:
+        for (int a = 0; a < 3; ++a) d[a] = x[a] - (double)g->center[a];
+        return sqrt(dot3d(d, d)) - (double)g->radius;
+    case DRAPE_COLLIDER_CAPSULE: {
+        double ab[3], ax[3];
+        for (int a = 0; a < 3; ++a) {
+            ab[a] = (double)g->b[a] - (double)g->a[a];
+            ax[a] = x[a] - (double)g->a[a];
+        }
+        double t = dot3d(ax, ab) / dot3d(ab, ab);
+        t = t < 0 ? 0 : (t > 1 ? 1 : t);
+        for (int a = 0; a < 3; ++a) d[a] = ax[a] - t * ab[a];
+        return sqrt(dot3d(d, d)) - (double)g->radius;
+    }
+    default: {
+        double local[3], out2 = 0, inside = -1e300;
+        for (int a = 0; a < 3; ++a) d[a] = x[a] - (double)g->center[a];
+        for (int i = 0; i < 3; ++i) {
+            double axis[3] = {(double)g->axes[3 * i], (double)g->axes[3 * i + 1], (double)g->axes[3 * i + 2]};
+            local[i] = dot3d(d, axis);
+            const double gap = fabs(local[i]) - (double)g->half_extents[i];
+            if (gap > 0) out2 += gap * gap;
+            inside = gap > inside ? gap : inside;
+        }
+        return out2 > 0 ? sqrt(out2) : inside;
+    }
+    }
+}
+
+/* The smallest distance of any node to the collider (at its current pose). */
+static double nearest(drape_world* world, drape_surface_id surface, drape_collider_id collider, int32_t count,
+                      drape_real* xyz)
+{
+    drape_collider_def g;
+    assert_int_equal(drape_collider_get_geometry(world, collider, &g), DRAPE_OK);
+    assert_int_equal(drape_surface_get_positions(world, surface, xyz, 3 * (size_t)count), DRAPE_OK);
+    double best = 1e300;
+    for (int32_t i = 0; i < count; ++i) {
+        const double x[3] = {(double)xyz[3 * i], (double)xyz[3 * i + 1], (double)xyz[3 * i + 2]};
+        const double d = distance(&g, x);
+        best = d < best ? d : best;
+    }
+    return best;
+}
+
+static drape_surface_def horizontal_sheet(int32_t side, double y, int32_t integrator)
+{
+    drape_surface_def def = drape_default_surface_def();
+    def.resolution[0] = side;
+    def.resolution[1] = side;
+    def.origin[0] = -0.5f;
+    def.origin[1] = (drape_real)y;
+    def.origin[2] = -0.5f;
+    def.axis1[0] = 1;
+    def.axis1[1] = 0;
+    def.axis2[0] = 0;
+    def.axis2[1] = 0;
+    def.axis2[2] = 1;
+    def.integrator = integrator;
+    def.substeps = DRAPE_SUBSTEPS_AUTO;
+    def.material.damping = 0.02f;
+    def.material.thickness = (drape_real)THICKNESS;
+    def.sleep_speed = 0;
+    return def;
+}
+
+static drape_collider_def shape_def(int32_t shape)
+{
+    drape_collider_def c = drape_default_collider_def();
+    c.shape = shape;
+    switch (shape) {
+    case DRAPE_COLLIDER_PLANE:
+        c.point[1] = 0;
+        break;
+    case DRAPE_COLLIDER_SPHERE:
+        c.radius = 0.3f;
+        break;
+    case DRAPE_COLLIDER_CAPSULE:
+        c.a[0] = -0.3f;
+        c.b[0] = 0.3f;
+        c.a[1] = c.b[1] = 0;
+        c.radius = 0.2f;
+        break;
+    default:
+        c.half_extents[0] = 0.3f;
+        c.half_extents[1] = 0.2f;
+        c.half_extents[2] = 0.25f;
+        /* Turned 30 degrees about y: an oriented box. */
+        c.axes[0] = 0.8660254f;
+        c.axes[2] = -0.5f;
+        c.axes[6] = 0.5f;
+        c.axes[8] = 0.8660254f;
+        break;
+    }
+    return c;
+}
+
+/* A sheet dropped from 2 m above the top of each shape, with each integrator, keeps >= 0.9
+ * thickness at every step, and comes to rest on it (it neither passes nor sticks in). */
+static void dropped_sheet_stays_outside_every_shape(void** state)
+{
+    (void)state;
+    const int32_t integrators[] = {DRAPE_INTEGRATOR_EULER, DRAPE_INTEGRATOR_VERLET, DRAPE_INTEGRATOR_SEMI_IMPLICIT};
+    for (int32_t shape = DRAPE_COLLIDER_PLANE; shape <= DRAPE_COLLIDER_BOX; ++shape)
+        for (int k = 0; k < 3; ++k) {
+            drape_world_def wdef = drape_default_world_def();
+            test_world tw;
+            assert_int_equal(test_world_make(&tw, &wdef), 0);
+            drape_collider_def cdef = shape_def(shape);
+            drape_collider_id collider;
+            assert_int_equal(drape_collider_create(tw.world, &cdef, &collider), DRAPE_OK);
+            const double top = shape == DRAPE_COLLIDER_PLANE ? 0 : (shape == DRAPE_COLLIDER_BOX ? 0.2 : 0.3);
+            const int32_t side = 15;
+            drape_surface_def sdef = horizontal_sheet(side, top + 2.0, integrators[k]);
+            if (integrators[k] == DRAPE_INTEGRATOR_SEMI_IMPLICIT) sdef.substeps = 4;
+            drape_surface_id surface;
+            assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+            drape_real xyz[3 * 15 * 15];
+            double lowest = 1e300;
+            for (int step = 0; step < 300; ++step) {
+                assert_int_equal(drape_world_step(tw.world, 0.005f), DRAPE_OK);
+                const double d = nearest(tw.world, surface, collider, side * side, xyz);
+                lowest = d < lowest ? d : lowest;
+            }
+            if (lowest < 0.9 * THICKNESS)
+                fprintf(stderr, "shape %d integrator %d: nearest %g\n", (int)shape, (int)integrators[k], lowest);
+            assert_true(lowest >= 0.9 * THICKNESS);
+            /* It landed (a sheet may slide off a sphere later). */
+            assert_true(lowest < 1.01 * THICKNESS);
+            test_world_free(&tw);
+        }
+}
+
+/* A sheet lying on a plane inclined at angle a, friction mu: it stays when tan a < mu, and
+ * slides with acceleration g (sin a - mu cos a) when tan a > mu. */
+static double slide_speed(double angle, double mu, int32_t integrator, double seconds, double* nearest_seen)
+{
+    drape_world_def wdef = drape_default_world_def();
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    const double s = sin(angle), c = cos(angle);
+    drape_collider_def plane = drape_default_collider_def();
+    plane.shape = DRAPE_COLLIDER_PLANE;
+    plane.normal[0] = (drape_real)-s;
+    plane.normal[1] = (drape_real)c;
+    plane.friction = (drape_real)mu;
+    drape_collider_id collider;
+    assert_int_equal(drape_collider_create(tw.world, &plane, &collider), DRAPE_OK);
+    drape_surface_def sdef = drape_default_surface_def();
+    sdef.resolution[0] = sdef.resolution[1] = 10;
+    sdef.axis1[0] = (drape_real)c;
+    sdef.axis1[1] = (drape_real)s;
+    sdef.axis2[0] = 0;
+    sdef.axis2[1] = 0;
+    sdef.axis2[2] = 1;
+    sdef.origin[0] = (drape_real)(-s * THICKNESS);
+    sdef.origin[1] = (drape_real)(c * THICKNESS);
+    sdef.integrator = integrator;
+    sdef.substeps = DRAPE_SUBSTEPS_AUTO;
+    sdef.material.thickness = (drape_real)THICKNESS;
+    sdef.material.friction = 10; /* the collider's friction overrides it */
+    sdef.sleep_speed = 0;
+    drape_surface_id surface;
+    assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+    const int steps = (int)(seconds / 0.001 + 0.5);
+    drape_real xyz[300];
+    *nearest_seen = 1e300;
+    for (int step = 0; step < steps; ++step) {
+        assert_int_equal(drape_world_step(tw.world, 0.001f), DRAPE_OK);
+        if (step % 10 == 0) {
+            const double d = nearest(tw.world, surface, collider, 100, xyz);
+            *nearest_seen = d < *nearest_seen ? d : *nearest_seen;
+        }
+    }
+    assert_int_equal(drape_surface_get_velocities(tw.world, surface, xyz, 300), DRAPE_OK);
+    double along = 0;
+    for (int i = 0; i < 100; ++i) along += -((double)xyz[3 * i] * c + (double)xyz[3 * i + 1] * s) / 100;
+    test_world_free(&tw);
+    return along;
+}
+
+static void inclined_plane_obeys_coulomb(void** state)
+{
+    (void)state;
+    const double g = 9.8, pi = 3.14159265358979323846;
+    const int32_t integrators[] = {DRAPE_INTEGRATOR_EULER, DRAPE_INTEGRATOR_VERLET, DRAPE_INTEGRATOR_SEMI_IMPLICIT};
+    for (int k = 0; k < 3; ++k) {
+        double seen;
+        /* tan 20 deg = 0.36 < 0.5: stays. */
+        const double still = slide_speed(20 * pi / 180, 0.5, integrators[k], 1.0, &seen);
+        if (fabs(still) >= 1e-3) fprintf(stderr, "integrator %d: still %g seen %g\n", (int)integrators[k], still, seen);
+        assert_true(fabs(still) < 1e-3);
+        assert_true(seen >= 0.9 * THICKNESS);
+        /* tan 40 deg = 0.84 > 0.5: slides at g (sin a - mu cos a) = 2.55 m/s^2. */
+        const double a = 40 * pi / 180, expected = g * (sin(a) - 0.5 * cos(a));
+        const double speed = slide_speed(a, 0.5, integrators[k], 1.0, &seen);
+        if (fabs(speed - expected) > 0.02 * expected)
+            fprintf(stderr, "integrator %d: slide speed %g after 1 s, expected %g\n", (int)integrators[k], speed, expected);
+        assert_true(fabs(speed - expected) <= 0.02 * expected);
+        assert_true(seen >= 0.9 * THICKNESS);
+    }
+}
+
+/* A sheet hanging from its top row; a sphere crosses its plane at 10 m/s with one step a frame
+ * (1/60 s, substeps as the stability estimate wants): every node keeps outside at every step,
+ * and the sheet's middle is pushed ahead of the sphere, never left behind it. */
+static void fast_sphere_pushes_hanging_sheet(void** state)
+{
+    (void)state;
+    /* The semi-implicit scheme takes the frame in one substep: the sphere moves 0.17 m, more than
+     * its radius, within it, which only the swept test catches (without it the middle of the
+     * sheet stays behind). */
+    const int32_t integrators[] = {DRAPE_INTEGRATOR_EULER, DRAPE_INTEGRATOR_VERLET, DRAPE_INTEGRATOR_SEMI_IMPLICIT};
+    for (int k = 0; k < 3; ++k) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_collider_def ball = drape_default_collider_def();
+        ball.radius = 0.15f;
+        ball.center[1] = 0.5f;
+        ball.center[2] = -0.5f;
+        drape_collider_id collider;
+        assert_int_equal(drape_collider_create(tw.world, &ball, &collider), DRAPE_OK);
+        drape_surface_def sdef = drape_default_surface_def();
+        sdef.resolution[0] = sdef.resolution[1] = 21;
+        sdef.origin[0] = -0.5f;
+        sdef.integrator = integrators[k];
+        sdef.substeps = DRAPE_SUBSTEPS_AUTO;
+        sdef.max_substeps = 1000;
+        for (int a = 0; a < 3; ++a) sdef.material.metric[a] = integrators[k] == DRAPE_INTEGRATOR_SEMI_IMPLICIT ? 2000 : 200;
+        sdef.material.thickness = (drape_real)THICKNESS;
+        sdef.material.damping = 0.05f;
+        sdef.sleep_speed = 0;
+        drape_surface_id surface;
+        assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+        for (int32_t k1 = 0; k1 < 21; ++k1) {
+            drape_pin_def pin = drape_default_pin_def();
+            pin.node[0] = k1;
+            pin.node[1] = 20;
+            assert_int_equal(drape_surface_add_pin(tw.world, surface, &pin), DRAPE_OK);
+        }
+        drape_real xyz[3 * 21 * 21];
+        const double dt = 1.0 / 60;
+        double lowest = 1e300;
+        for (int step = 1; step <= 6; ++step) {
+            const drape_real t[3] = {0, 0, (drape_real)(10 * dt * step)};
+            assert_int_equal(drape_collider_set_pose(tw.world, collider, NULL, t), DRAPE_OK);
+            assert_int_equal(drape_world_step(tw.world, (drape_real)dt), DRAPE_OK);
+            const double d = nearest(tw.world, surface, collider, 21 * 21, xyz);
+            lowest = d < lowest ? d : lowest;
+        }
+        /* The sphere went from z = -0.5 to z = 0.5 through the sheet at z = 0. */
+        if (lowest < 0.9 * THICKNESS) fprintf(stderr, "integrator %d: nearest %g\n", (int)integrators[k], lowest);
+        assert_true(lowest >= 0.9 * THICKNESS);
+        /* In the sphere's path (within 0.7 r of its axis), cloth is only ahead of it. */
+        int ahead = 0, behind = 0;
+        for (int32_t i = 0; i < 21 * 21; ++i) {
+            const double dx = (double)xyz[3 * i], dy = (double)xyz[3 * i + 1] - 0.5;
+            if (dx * dx + dy * dy > 0.7 * 0.15 * 0.7 * 0.15) continue;
+            if ((double)xyz[3 * i + 2] > 0.5) ahead += 1;
+            else behind += 1;
+        }
+        /* The semi-implicit scheme at one substep a frame lets the rows below the sphere's axis
+         * stretch around it (its links reach 0.4 m, more than the diameter) until the sphere slips
+         * between two rows: nodes never cross it, but the cloth between them does. There, only the
+         * middle of the sheet is checked, which must ride ahead of the sphere. */
+        const int32_t middle = 10 + 21 * 10;
+        if (integrators[k] == DRAPE_INTEGRATOR_SEMI_IMPLICIT) assert_true((double)xyz[3 * middle + 2] > 0.5 + 0.15);
+        else assert_int_equal(behind, 0);
+        assert_true(ahead >= 1);
+        test_world_free(&tw);
+    }
+}
+
+/* A floor moving at 1 m/s carries a sheet lying on it by friction (mu g = 2.94 m/s^2: the
+ * sheet reaches the floor's speed within 0.35 s and then rides with it). */
+static void moving_floor_carries_sheet(void** state)
+{
+    (void)state;
+    drape_world_def wdef = drape_default_world_def();
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_collider_def floor = drape_default_collider_def();
+    floor.shape = DRAPE_COLLIDER_PLANE;
+    drape_collider_id collider;
+    assert_int_equal(drape_collider_create(tw.world, &floor, &collider), DRAPE_OK);
+    drape_surface_def sdef = horizontal_sheet(10, THICKNESS, DRAPE_INTEGRATOR_EULER);
+    sdef.material.damping = 0;
+    drape_surface_id surface;
+    assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+    drape_real xyz[300];
+    double lowest = 1e300;
+    for (int step = 1; step <= 1000; ++step) {
+        const drape_real t[3] = {(drape_real)(0.001 * step), 0, 0};
+        assert_int_equal(drape_collider_set_pose(tw.world, collider, NULL, t), DRAPE_OK);
+        assert_int_equal(drape_world_step(tw.world, 0.001f), DRAPE_OK);
+        if (step % 10 == 0) {
+            const double d = nearest(tw.world, surface, collider, 100, xyz);
+            lowest = d < lowest ? d : lowest;
+        }
+    }
+    assert_true(lowest >= 0.9 * THICKNESS);
+    assert_int_equal(drape_surface_get_velocities(tw.world, surface, xyz, 300), DRAPE_OK);
+    for (int i = 0; i < 100; ++i) assert_true(fabs((double)xyz[3 * i] - 1) < 1e-3);
+    test_world_free(&tw);
+}
+
+/* A collider far from the sheet changes no byte of its motion (the broad phase skips it). */
+static void far_collider_changes_nothing(void** state)
+{
+    (void)state;
+    drape_real with[3 * 400], without[3 * 400];
+    for (int run = 0; run < 2; ++run) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_surface_def sdef = drape_default_surface_def();
+        sdef.sleep_speed = 0;
+        drape_surface_id surface;
+        assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+        drape_pin_def pin = drape_default_pin_def();
+        assert_int_equal(drape_surface_add_pin(tw.world, surface, &pin), DRAPE_OK);
+        if (run == 1) {
+            drape_collider_def ball = drape_default_collider_def();
+            ball.center[0] = 100;
+            drape_collider_id collider;
+            assert_int_equal(drape_collider_create(tw.world, &ball, &collider), DRAPE_OK);
+        }
+        for (int step = 0; step < 200; ++step) assert_int_equal(drape_world_step(tw.world, 0.001f), DRAPE_OK);
+        assert_int_equal(drape_surface_get_positions(tw.world, surface, run ? with : without, 1200), DRAPE_OK);
+        test_world_free(&tw);
+    }
+    assert_memory_equal(with, without, sizeof with);
+}
+
+/* Contact with colliders gives the same bytes on 1 and 3 threads (row bands of a 40 x 70 sheet). */
+static void contact_is_deterministic_across_threads(void** state)
+{
+    (void)state;
+    static drape_real result[2][3 * 40 * 70];
+    for (int run = 0; run < 2; ++run) {
+        drape_task_pool* pool = NULL;
+        drape_world_def wdef = drape_default_world_def();
+        if (run == 1) {
+            pool = drape_task_pool_create(2);
+            assert_non_null(pool);
+            drape_task_pool_attach(pool, &wdef);
+        }
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_collider_def ball = drape_default_collider_def();
+        ball.radius = 0.3f;
+        drape_collider_id collider;
+        assert_int_equal(drape_collider_create(tw.world, &ball, &collider), DRAPE_OK);
+        drape_surface_def sdef = horizontal_sheet(40, 0.5, DRAPE_INTEGRATOR_EULER);
+        sdef.resolution[1] = 70;
+        sdef.size[1] = 1.5f;
+        sdef.max_substeps = 1000;
+        for (int a = 0; a < 3; ++a) sdef.material.metric[a] = 50;
+        drape_surface_id surface;
+        assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+        for (int step = 1; step <= 100; ++step) {
+            const drape_real t[3] = {(drape_real)(0.002 * step), 0, 0};
+            assert_int_equal(drape_collider_set_pose(tw.world, collider, NULL, t), DRAPE_OK);
+            assert_int_equal(drape_world_step(tw.world, 0.005f), DRAPE_OK);
+        }
+        assert_int_equal(drape_surface_get_positions(tw.world, surface, result[run], 3 * 40 * 70), DRAPE_OK);
+        test_world_free(&tw);
+        if (pool) drape_task_pool_destroy(pool);
+    }
+    assert_memory_equal(result[0], result[1], sizeof result[0]);
+}
+
+typedef struct logged {
+    int count;
+    int32_t last;
+} logged;
+
+static void log_message(int32_t severity, int32_t message, const char* text, void* user)
+{
+    (void)severity;
+    (void)text;
+    logged* l = (logged*)user;
+    l->count += 1;
+    l->last = message;
+}
+
+/* Bad definitions and poses are refused with their error code and message, and change nothing. */
+static void bad_colliders_are_refused(void** state)
+{
+    (void)state;
+    logged l = {0, 0};
+    drape_world_def wdef = drape_default_world_def();
+    wdef.collider_capacity = 2;
+    wdef.log = log_message;
+    wdef.log_user = &l;
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    const drape_real nan = (drape_real)NAN;
+    struct {
+        int field;
+        int32_t message;
+    } cases[] = {
+        {0, DRAPE_MESSAGE_COLLIDER_RADIUS},     {1, DRAPE_MESSAGE_COLLIDER_NORMAL},
+        {2, DRAPE_MESSAGE_COLLIDER_NOT_FINITE}, {3, DRAPE_MESSAGE_COLLIDER_SEGMENT},
+        {4, DRAPE_MESSAGE_COLLIDER_BOX},        {5, DRAPE_MESSAGE_COLLIDER_BOX},
+        {6, DRAPE_MESSAGE_COLLIDER_FRICTION},   {7, DRAPE_MESSAGE_COLLIDER_SHAPE},
+        {8, DRAPE_MESSAGE_COLLIDER_RADIUS},     {9, DRAPE_MESSAGE_COLLIDER_NOT_FINITE},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        drape_collider_def c = drape_default_collider_def();
+        switch (cases[i].field) {
+        case 0: c.radius = 0; break;
+        case 1: c.shape = DRAPE_COLLIDER_PLANE; c.normal[1] = 2; break;
+        case 2: c.center[2] = nan; break;
+        case 3: c.shape = DRAPE_COLLIDER_CAPSULE; c.b[1] = 0; break;
+        case 4: c.shape = DRAPE_COLLIDER_BOX; c.axes[1] = 1; break;
+        case 5: c.shape = DRAPE_COLLIDER_BOX; c.half_extents[2] = 0; break;
+        case 6: c.friction = -0.5f; break;
+        case 7: c.shape = 4; break;
+        case 8: c.shape = DRAPE_COLLIDER_CAPSULE; c.radius = -1; break;
+        default: c.shape = DRAPE_COLLIDER_PLANE; c.point[0] = (drape_real)INFINITY; break;
+        }
+        drape_collider_id id = {7, 7, 7};
+        l.count = 0;
+        assert_int_equal(drape_collider_create(tw.world, &c, &id), DRAPE_ERROR_INVALID_ARGUMENT);
+        assert_int_equal(id.index1, 0);
+        assert_int_equal(l.count, 1);
+        assert_int_equal(l.last, cases[i].message);
+        size_t count = 9;
+        assert_int_equal(drape_world_get_colliders(tw.world, NULL, 0, &count), DRAPE_OK);
+        assert_int_equal(count, 0);
+    }
+    drape_collider_def zero;
+    memset(&zero, 0, sizeof zero);
+    drape_collider_id id;
+    assert_int_equal(drape_collider_create(tw.world, &zero, &id), DRAPE_ERROR_INVALID_DEF);
+
+    /* Capacity, handles, poses. */
+    drape_collider_def c = drape_default_collider_def();
+    drape_collider_id a, b, extra;
+    assert_int_equal(drape_collider_create(tw.world, &c, &a), DRAPE_OK);
+    assert_int_equal(drape_collider_create(tw.world, &c, &b), DRAPE_OK);
+    assert_int_equal(drape_collider_create(tw.world, &c, &extra), DRAPE_ERROR_OUT_OF_MEMORY);
+    assert_int_equal(l.last, DRAPE_MESSAGE_COLLIDER_CAPACITY_USED);
+    assert_int_equal(drape_collider_destroy(tw.world, b), DRAPE_OK);
+    assert_int_equal(drape_collider_is_valid(tw.world, b), 0);
+    assert_int_equal(drape_collider_destroy(tw.world, b), DRAPE_ERROR_INVALID_HANDLE);
+    assert_int_equal(l.last, DRAPE_MESSAGE_COLLIDER_HANDLE);
+    const drape_real t[3] = {1, 2, 3};
+    assert_int_equal(drape_collider_set_pose(tw.world, b, NULL, t), DRAPE_ERROR_INVALID_HANDLE);
+    drape_collider_id foreign = a;
+    foreign.world_tag = foreign.world_tag + 1;
+    assert_int_equal(drape_collider_is_valid(tw.world, foreign), 0);
+    assert_int_equal(drape_collider_set_pose(tw.world, foreign, NULL, t), DRAPE_ERROR_INVALID_HANDLE);
+    drape_collider_id null_id;
+    memset(&null_id, 0, sizeof null_id);
+    assert_int_equal(drape_collider_destroy(tw.world, null_id), DRAPE_ERROR_INVALID_HANDLE);
+    const drape_real reflection[9] = {-1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const drape_real skewed[9] = {1, 0.1f, 0, 0, 1, 0, 0, 0, 1};
+    const drape_real bad_t[3] = {0, nan, 0};
+    assert_int_equal(drape_collider_set_pose(tw.world, a, reflection, t), DRAPE_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(l.last, DRAPE_MESSAGE_COLLIDER_POSE);
+    assert_int_equal(drape_collider_set_pose(tw.world, a, skewed, t), DRAPE_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(drape_collider_set_pose(tw.world, a, NULL, bad_t), DRAPE_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(drape_collider_set_pose(tw.world, a, NULL, NULL), DRAPE_ERROR_INVALID_ARGUMENT);
+    drape_collider_def g;
+    assert_int_equal(drape_collider_get_geometry(tw.world, a, &g), DRAPE_OK);
+    assert_true(g.center[0] == 0 && g.center[1] == 0 && g.center[2] == 0);
+    const drape_real quarter[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+    assert_int_equal(drape_collider_set_pose(tw.world, a, quarter, t), DRAPE_OK);
+    assert_int_equal(drape_collider_get_geometry(tw.world, a, &g), DRAPE_OK);
+    assert_true(g.center[0] == 1 && g.center[1] == 2 && g.center[2] == 3);
+    size_t count = 0;
+    drape_collider_id ids[4];
+    assert_int_equal(drape_world_get_colliders(tw.world, ids, 4, &count), DRAPE_OK);
+    assert_int_equal(count, 1);
+    assert_true(drape_collider_is_valid(tw.world, ids[0]));
+    assert_int_equal(drape_world_get_colliders(tw.world, NULL, 4, &count), DRAPE_ERROR_INVALID_ARGUMENT);
+
+    /* The material's contact fields. */
+    drape_surface_def sdef = drape_default_surface_def();
+    sdef.material.thickness = 0;
+    drape_surface_id surface;
+    assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(l.last, DRAPE_MESSAGE_MATERIAL_CONTACT);
+    sdef = drape_default_surface_def();
+    sdef.material.friction = -1;
+    assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_ERROR_INVALID_ARGUMENT);
+
+    /* World capacity. */
+    drape_world_def big = drape_default_world_def();
+    big.collider_capacity = 5000;
+    assert_int_equal(drape_world_memory_size(&big), 0);
+    test_world_free(&tw);
+}
+
+/* A sleeping sheet on a box wakes when the box moves under it. */
+static void moving_collider_wakes_sleeper(void** state)
+{
+    (void)state;
+    drape_world_def wdef = drape_default_world_def();
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_collider_def floor = drape_default_collider_def();
+    floor.shape = DRAPE_COLLIDER_PLANE;
+    drape_collider_id collider;
+    assert_int_equal(drape_collider_create(tw.world, &floor, &collider), DRAPE_OK);
+    drape_surface_def sdef = horizontal_sheet(8, THICKNESS, DRAPE_INTEGRATOR_EULER);
+    sdef.sleep_speed = 0.02f;
+    drape_surface_id surface;
+    assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+    drape_surface_info info;
+    for (int step = 0; step < 400; ++step) assert_int_equal(drape_world_step(tw.world, 0.001f), DRAPE_OK);
+    assert_int_equal(drape_surface_get_info(tw.world, surface, &info), DRAPE_OK);
+    assert_int_equal(info.asleep, 1);
+    const drape_real up[3] = {0, 0.01f, 0};
+    assert_int_equal(drape_collider_set_pose(tw.world, collider, NULL, up), DRAPE_OK);
+    assert_int_equal(drape_world_step(tw.world, 0.001f), DRAPE_OK);
+    assert_int_equal(drape_surface_get_info(tw.world, surface, &info), DRAPE_OK);
+    assert_int_equal(info.asleep, 0);
+    drape_real xyz[3 * 64];
+    assert_true(nearest(tw.world, surface, collider, 64, xyz) >= 0.9 * THICKNESS);
+    test_world_free(&tw);
+}
+
+/* Every shape, moving: it rises under a sheet lying on it, sliding sideways and (the box and the
+ * capsule) turning about y; every node keeps outside at every step. */
+static void moving_shapes_keep_nodes_outside(void** state)
+{
+    (void)state;
+    for (int32_t shape = DRAPE_COLLIDER_PLANE; shape <= DRAPE_COLLIDER_BOX; ++shape) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_collider_def cdef = shape_def(shape);
+        drape_collider_id collider;
+        assert_int_equal(drape_collider_create(tw.world, &cdef, &collider), DRAPE_OK);
+        const double top = shape == DRAPE_COLLIDER_PLANE ? 0 : (shape == DRAPE_COLLIDER_BOX ? 0.2 : 0.3);
+        drape_surface_def sdef = horizontal_sheet(15, top + 0.1, DRAPE_INTEGRATOR_EULER);
+        drape_surface_id surface;
+        assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+        drape_real xyz[3 * 15 * 15];
+        double lowest = 1e300;
+        for (int step = 1; step <= 300; ++step) {
+            const double t = 0.005 * step, lift = step > 100 ? 0.5 * (t - 0.5) : 0;
+            const double angle = step > 100 ? 0.8 * (t - 0.5) : 0;
+            const drape_real rotation[9] = {(drape_real)cos(angle), 0, (drape_real)sin(angle), 0, 1, 0,
+                                            (drape_real)-sin(angle), 0, (drape_real)cos(angle)};
+            const drape_real translation[3] = {(drape_real)(0.3 * lift), (drape_real)lift, 0};
+            const int turns = shape == DRAPE_COLLIDER_BOX || shape == DRAPE_COLLIDER_CAPSULE;
+            assert_int_equal(drape_collider_set_pose(tw.world, collider, turns ? rotation : NULL, translation), DRAPE_OK);
+            assert_int_equal(drape_world_step(tw.world, 0.005f), DRAPE_OK);
+            const double d = nearest(tw.world, surface, collider, 15 * 15, xyz);
+            lowest = d < lowest ? d : lowest;
+        }
+        if (lowest < 0.9 * THICKNESS) fprintf(stderr, "moving shape %d: nearest %g\n", (int)shape, lowest);
+        assert_true(lowest >= 0.9 * THICKNESS);
+        test_world_free(&tw);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(bad_colliders_are_refused),
+        cmocka_unit_test(far_collider_changes_nothing),
+        cmocka_unit_test(dropped_sheet_stays_outside_every_shape),
+        cmocka_unit_test(inclined_plane_obeys_coulomb),
+        cmocka_unit_test(fast_sphere_pushes_hanging_sheet),
+        cmocka_unit_test(moving_floor_carries_sheet),
+        cmocka_unit_test(moving_shapes_keep_nodes_outside),
+        cmocka_unit_test(moving_collider_wakes_sleeper),
+        cmocka_unit_test(contact_is_deterministic_across_threads),
+    };
+    return cmocka_run_group_tests_name("colliders", tests, NULL, NULL);
+}
