@@ -258,7 +258,7 @@ typedef void drape_finish_task_fn(void* token, void* user);
 #define DRAPE_INTEGRATOR_VERLET 1 ///< the paper's eq. 20, started second order
 #define DRAPE_INTEGRATOR_SEMI_IMPLICIT 2 ///< Wu and Melo's: the stiffness linear in r(t + dt) implicit, solved by CG
 /// Backward Euler of the whole model by Newton with a line search and multigrid-preconditioned CG;
-/// stable at a frame step with stiff material (docs/implicit.md). (Added in 0.4.)
+/// stable at a frame step with stiff material (docs/implicit.md). (Added in 0.3.)
 #define DRAPE_INTEGRATOR_IMPLICIT 3
 
 /// Phases of a custom effect's callback within each substep.
@@ -337,7 +337,7 @@ typedef struct drape_surface_def {
     void* effect_user;      ///< passed to effect
     void* user_data;        ///< yours; returned by drape_surface_get_info
     uint32_t internal_value; ///< set by drape_default_surface_def(); do not touch
-    /* 0.4 */
+    /* 0.3 */
     drape_real newton_tolerance; ///< implicit only: Newton stops when |grad| <= this times its scale, in (0, 1) (default 1e-2)
     int32_t newton_iterations;   ///< implicit only: Newton steps at most per substep, 1 to 1000 (default 10)
 } drape_surface_def;
@@ -396,7 +396,7 @@ typedef struct drape_surface_info {
     drape_real solver_residual; ///< semi-implicit and implicit: relative residual CG reached in its last solve
     double origin[3];       ///< the surface's local frame in world coordinates: the core steps positions relative to
                             ///< it, so that a cloth far from the world origin behaves as at the origin (0.3)
-    /* 0.4 */
+    /* 0.3 */
     int32_t newton_iterations;  ///< implicit: Newton steps of the last substep
     drape_real newton_residual; ///< implicit: decrement / scale reached in the last substep (docs/implicit.md)
     int32_t unconverged_steps;  ///< substeps whose solver stopped short of its tolerance, since creation (logged)
