@@ -65,11 +65,37 @@ void drape_constraints_move_targets(constraint_store* store, constraint_list* li
                                     const drape_real translation[3])
 {
     for (constraint_record* c = drape_constraints_first(store, list); c; c = drape_constraints_next(store, c)) {
+        /* Where the next step starts a pin (its target, or its node's rest position, which moves the
+         * same way) moves with it. */
+        const drape_real e = c->start[0], f = c->start[1], g = c->start[2];
+        for (int row = 0; row < 3; ++row)
+            c->start[row] = rotation[3 * row] * e + rotation[3 * row + 1] * f + rotation[3 * row + 2] * g + translation[row];
         if (!c->has_target) continue;
         const drape_real a = c->value[0], b = c->value[1], d = c->value[2];
         for (int row = 0; row < 3; ++row)
             c->value[row] = rotation[3 * row] * a + rotation[3 * row + 1] * b + rotation[3 * row + 2] * d + translation[row];
     }
+}
+
+constraint_record* drape_constraints_at(const constraint_store* store, const constraint_list* list, int32_t index)
+{
+    if (index < 0 || index >= list->count) return NULL;
+    constraint_record* c = drape_constraints_first(store, list);
+    for (int32_t i = 0; i < index && c; ++i) c = drape_constraints_next(store, c);
+    DRAPE_ASSERT(c != NULL);
+    return c;
+}
+
+int drape_constraints_retarget(constraint_record* c, const drape_real target[3])
+{
+    c->has_target = 1;
+    int moving = 0;
+    for (int a = 0; a < 3; ++a) {
+        c->value[a] = target[a];
+        moving |= c->value[a] != c->start[a];
+    }
+    c->moving = (uint32_t)moving;
+    return moving;
 }
 
 drape_pin_def drape_default_pin_def(void)

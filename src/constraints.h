@@ -11,7 +11,11 @@ typedef struct constraint_record {
     int32_t node;         ///< k + m l
     int32_t has_target;
     int64_t from, until;  ///< until < 0: forever
-    drape_real value[3];  ///< target position of a pin, or the force
+    drape_real value[3];  ///< target position of a pin (local coordinates), or the force
+    /* Moving pins (drape_surface_set_pin_targets): during a step the node goes from start to value. */
+    drape_real start[3];  ///< a pin's target at the start of the next step (rest position when it has none)
+    double work;          ///< bound of the work the moving pin did over the step's substeps (for the guard)
+    uint32_t moving;      ///< 1 while value differs from start (a target set since the last step)
     uint32_t next;        ///< next record + 1 in its list (or in the free list), 0 ends it
     uint32_t live;        ///< 1 while the record is in a surface's list, 0 in the free list
 } constraint_record;
@@ -53,6 +57,21 @@ static inline constraint_record* drape_constraints_first(const constraint_store*
 static inline constraint_record* drape_constraints_next(const constraint_store* store, const constraint_record* c)
 {
     return c->next ? &store->records[c->next - 1] : NULL;
+}
+
+/// The record at position index (0-based, in the order they were added) of list, or NULL.
+constraint_record* drape_constraints_at(const constraint_store* store, const constraint_list* list, int32_t index);
+
+/// Gives a pin a new target (local coordinates) for the end of the next step; returns 1 if the pin
+/// now moves (its target differs from where the next step starts it), else 0.
+int drape_constraints_retarget(constraint_record* c, const drape_real target[3]);
+
+/// Ends a step for a pin: where it was carried to is where the next step starts it.
+static inline void drape_constraints_arrive(constraint_record* c)
+{
+    for (int a = 0; a < 3; ++a) c->start[a] = c->value[a];
+    c->moving = 0;
+    c->work = 0;
 }
 
 /// 1 if the record acts at this iteration: from <= iteration < until.

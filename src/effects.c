@@ -4,6 +4,9 @@
 
 #include "vectorize.h"
 
+#include <math.h>
+#include <string.h>
+
 /* Row kernels, with restrict parameters so that the loops vectorise. */
 static DRAPE_ALWAYS_INLINE void gravity_row(drape_real* restrict fx, drape_real* restrict fy, drape_real* restrict fz,
                         const drape_real* restrict area1, int32_t m, drape_real row_mass, const drape_real g[3])
@@ -79,12 +82,36 @@ void drape_effects_add_point_forces(const drape_world* world, surface* s, int32_
     }
 }
 
-void drape_effects_apply_pins(const drape_world* world, surface* s, int32_t first, int32_t last)
+void drape_effects_apply_pins(const drape_world* world, surface* s, int32_t first, int32_t last, const pin_path* path)
 {
-    for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
+    const int moving = s->pins_moving;
+    for (constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
          c = drape_constraints_next(&world->constraints, c)) {
         if (!drape_constraint_active(c, s->iteration) || c->node < first || c->node >= last) continue;
         const int32_t i = c->node;
+        if (moving && c->moving) {
+            /* On the straight path from start to value, with its velocity. */
+            drape_real p[3], v[3];
+            for (int a = 0; a < 3; ++a) {
+                const drape_real d = c->value[a] - c->start[a];
+                p[a] = path->end ? c->value[a] : c->start[a] + d * path->along;
+                v[a] = d * path->inv_dt;
+            }
+            if (!path->first_pass) {
+                /* The pin's reaction is about -f, and over this substep it carries the node a
+                 * fraction 1 / S of value - start. */
+                const double d2 = (double)(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+                const double fx = (double)s->fx[i], fy = (double)s->fy[i], fz = (double)s->fz[i];
+                c->work += sqrt((fx * fx + fy * fy + fz * fz) * d2) * (double)path->substep_time;
+            }
+            s->x[i] = p[0];
+            s->y[i] = p[1];
+            s->z[i] = p[2];
+            s->vx[i] = s->wx[i] = v[0];
+            s->vy[i] = s->wy[i] = v[1];
+            s->vz[i] = s->wz[i] = v[2];
+            continue;
+        }
         const drape_real x = c->has_target ? c->value[0] : s->rx[i];
         const drape_real y = c->has_target ? c->value[1] : s->ry[i];
         const drape_real z = c->has_target ? c->value[2] : s->rz[i];
@@ -96,12 +123,24 @@ void drape_effects_apply_pins(const drape_world* world, surface* s, int32_t firs
     }
 }
 
-int drape_effects_pins_would_move(const drape_world* world, const surface* s)
+int drape_effects_pins_would_move(const drape_world* world, const surface* s, drape_real inv_dt)
 {
+    const int moving = s->pins_moving;
     for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
          c = drape_constraints_next(&world->constraints, c)) {
         if (!drape_constraint_active(c, s->iteration)) continue;
         const int32_t i = c->node;
+        if (moving && c->moving) {
+            /* The first pin pass puts a moving pin at its start with its path's velocity. */
+            for (int a = 0; a < 3; ++a) {
+                const drape_real* r = a == 0 ? s->x : (a == 1 ? s->y : s->z);
+                const drape_real* v = a == 0 ? s->vx : (a == 1 ? s->vy : s->vz);
+                const drape_real* w = a == 0 ? s->wx : (a == 1 ? s->wy : s->wz);
+                const drape_real velocity = (c->value[a] - c->start[a]) * inv_dt;
+                if (r[i] != c->start[a] || v[i] != velocity || w[i] != velocity) return 1;
+            }
+            continue;
+        }
         const drape_real x = c->has_target ? c->value[0] : s->rx[i];
         const drape_real y = c->has_target ? c->value[1] : s->ry[i];
         const drape_real z = c->has_target ? c->value[2] : s->rz[i];
@@ -110,6 +149,40 @@ int drape_effects_pins_would_move(const drape_world* world, const surface* s)
             return 1;
     }
     return 0;
+}
+
+void drape_effects_clear_pin_work(const drape_world* world, surface* s)
+{
+    for (constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
+         c = drape_constraints_next(&world->constraints, c))
+        c->work = 0;
+}
+
+double drape_effects_pin_work(const drape_world* world, const surface* s, drape_real inv_dt)
+{
+    double work = 0;
+    for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
+         c = drape_constraints_next(&world->constraints, c)) {
+        work += c->work;
+        if (!c->moving || !drape_constraint_active(c, s->iteration)) continue;
+        /* The kinetic energy the path gives the node (the state the guard compares against may
+         * be from before the first pin pass). */
+        double v2 = 0;
+        for (int a = 0; a < 3; ++a) {
+            const double v = (double)((c->value[a] - c->start[a]) * inv_dt);
+            v2 += v * v;
+        }
+        work += 0.5 * v2 / (double)s->inv_mass[c->node];
+    }
+    return work;
+}
+
+void drape_effects_pins_arrived(drape_world* world, surface* s)
+{
+    for (constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
+         c = drape_constraints_next(&world->constraints, c))
+        drape_constraints_arrive(c);
+    s->pins_moving = 0;
 }
 
 int drape_effects_pending(const drape_world* world, const surface* s)

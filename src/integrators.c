@@ -1,7 +1,8 @@
 /* Time integration. Per substep: pins, internal force (model), external forces (effects),
  * then the update of the chosen scheme, the contact with colliders (src/contact.h: a projection
  * and velocity filter on the updated nodes, whatever the scheme), then pins again so held nodes
- * end exactly in place. */
+ * end exactly in place (moving pins at their path's point for the substep, src/effects.h), then
+ * the tethers' limit (src/tethers.h). */
 #include "integrators.h"
 
 #include "check.h"
@@ -12,6 +13,7 @@
 #include "model.h"
 #include "semi_implicit.h"
 #include "stability.h"
+#include "tethers.h"
 #include "vectorize.h"
 
 #include <math.h>
@@ -112,6 +114,8 @@ typedef struct substep_work {
     int fused;  ///< the gather task also adds point forces, updates, holds pins
     int check;  ///< ... and sums the state for the guard (last substep)
     contact_substep contact; ///< where the substep lies in the step, for moving colliders
+    int tether_check; ///< the tether task sums the state for the guard (last substep, tethers on)
+    pin_path path; ///< where moving pins are at the end of this substep
 } substep_work;
 
 static void band_nodes(const surface* s, int32_t band, int32_t* first, int32_t* last)
@@ -174,7 +178,7 @@ static void gather_task(int32_t begin, int32_t end, uint32_t worker, void* conte
         update_nodes(work, first, last);
         /* band_energy is free after the stress pass's sum: it carries the contact's work bound. */
         if (work->effects & EFFECT_CONTACT) s->band_energy[b] = drape_contact_apply(work->world, s, first, last, &work->contact);
-        if (work->effects & EFFECT_PINS) drape_effects_apply_pins(work->world, s, first, last);
+        if (work->effects & EFFECT_PINS) drape_effects_apply_pins(work->world, s, first, last, &work->path);
         if (work->check) drape_guard_sum_band(s, b, 1, work->flags & MODEL_WIDE);
     }
 }
@@ -189,6 +193,21 @@ static void contact_task(int32_t begin, int32_t end, uint32_t worker, void* cont
         int32_t first, last;
         band_nodes(work->s, b, &first, &last);
         work->s->band_energy[b] = drape_contact_apply(work->world, work->s, first, last, &work->contact);
+    }
+}
+
+/* The tethers' limit on the band's nodes (after every band's update and pins: it reads the pinned
+ * anchors anywhere on the grid), then, after the last substep, the guard's sums. */
+static void tether_task(int32_t begin, int32_t end, uint32_t worker, void* context)
+{
+    (void)worker;
+    substep_work* work = (substep_work*)context;
+    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= work->s->band_count);
+    for (int32_t b = begin; b < end; ++b) {
+        int32_t first, last;
+        band_nodes(work->s, b, &first, &last);
+        work->s->tether_work[b] += drape_tethers_project(work->s, first, last, work->h);
+        if (work->tether_check) drape_guard_sum_band(work->s, b, 1, work->flags & MODEL_WIDE);
     }
 }
 
@@ -259,9 +278,10 @@ static double call_effect(surface* s, int32_t phase, drape_real h)
  * band scratch. With save set, the first stress pass also keeps the state and its kinetic energy
  * (into *kinetic). A substep is two passes over the bands when nothing between the force and the
  * update needs the whole surface, else four. */
-static double run_substeps(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h,
+static double run_substeps(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real dt,
                            int32_t substeps, int parallel, int save, double* kinetic, double* custom)
 {
+    const drape_real h = dt / (drape_real)substeps;
     double internal = 0;
     *custom = 0;
     substep_work work;
@@ -270,6 +290,11 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
     work.effects = effects;
     work.h = h;
     work.flags = flags;
+    const int tethered = (effects & EFFECT_TETHERS) && s->tethered_nodes > 0;
+    if (tethered) memset(s->tether_work, 0, sizeof(double) * (size_t)s->band_count);
+    work.path.inv_dt = 1 / dt;
+    work.path.substep_time = h;
+    work.path.first_pass = 0;
     if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) {
         /* Backward Euler (src/implicit.c): the same phases, the update replaced by a Newton solve. */
         for (int32_t step = 0; step < substeps; ++step) {
@@ -287,7 +312,12 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
                 for (int32_t b = 0; b < s->band_count; ++b) *custom += s->band_energy[b];
             }
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
-            if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count);
+            /* The solve held pinned nodes where they were; moving pins take them along their path
+             * here, and the tethers' limit follows (src/tethers.h's hook for this scheme). */
+            work.path.along = (drape_real)(step + 1) / (drape_real)substeps;
+            work.path.end = step == substeps - 1;
+            if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count, &work.path);
+            if (tethered) s->tether_work[0] += drape_tethers_project(s, 0, s->count, h);
         }
         drape_integrator_run_bands(world, s, parallel, check_task, &work);
         return internal;
@@ -295,9 +325,12 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
     const int whole = (effects & EFFECT_CUSTOM) || s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT;
     for (int32_t step = 0; step < substeps; ++step) {
         work.flags = flags | (step == 0 ? (uint32_t)MODEL_ENERGY : 0u);
+        work.path.along = (drape_real)(step + 1) / (drape_real)substeps;
+        work.path.end = step == substeps - 1;
         work.save = save && step == 0;
         work.fused = !whole;
-        work.check = !whole && step == substeps - 1;
+        work.check = !whole && !tethered && step == substeps - 1;
+        work.tether_check = !whole && tethered && step == substeps - 1;
         work.contact.alpha0 = (double)step / (double)substeps;
         work.contact.alpha1 = (double)(step + 1) / (double)substeps;
         work.contact.h = h;
@@ -312,6 +345,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
             s->degenerate_nodes = degenerate;
         }
         drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+        if (!whole && tethered) drape_integrator_run_bands(world, s, parallel, tether_task, &work);
         if (whole) {
             if (effects & EFFECT_FORCES) drape_effects_add_point_forces(world, s, 0, s->count);
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_FORCES, h);
@@ -328,7 +362,8 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         if (s->integrator == DRAPE_INTEGRATOR_VERLET) s->verlet_started = 1;
         if (whole) {
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
-            if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count);
+            if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count, &work.path);
+            if (tethered) s->tether_work[0] += drape_tethers_project(s, 0, s->count, h);
         }
     }
     if (whole) drape_integrator_run_bands(world, s, parallel, check_task, &work);
@@ -354,6 +389,16 @@ static void update_sleep(const drape_world* world, surface* s, uint32_t effects,
     s->verlet_started = 0;
 }
 
+/* The substeps the stability estimate asks for at dt, without the max_substeps ceiling (reported
+ * after a failed step); -1 when the estimate is not finite. */
+static int32_t needed_substeps(const drape_world* world, surface* s, drape_real dt)
+{
+    const double stable = drape_stable_time_step(world, s) * STABILITY_SAFETY;
+    if (!(stable > 0)) return -1;
+    const double wanted = ceil((double)dt / stable);
+    return wanted < 1 ? 1 : (wanted < 2147483647.0 ? (int32_t)wanted : 2147483647);
+}
+
 static int32_t auto_substeps(const drape_world* world, surface* s, drape_real dt)
 {
     const double stable = drape_stable_time_step(world, s) * STABILITY_SAFETY;
@@ -372,12 +417,20 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     /* The wide kernels pay off from rows of 16 nodes on; shorter rows run mostly in the scalar
      * border code and the vector remainder, where they measured slower (8x8: 0.93x). */
     const uint32_t flags = drape_model_flags_for(effects) | (s->m >= 16 ? world->model_flags : 0u);
-    /* Pins that move their nodes (a pin that starts, a new target) change the state before the
-     * first substep: then the whole state is kept first, so that a failed step undoes them too,
-     * and they are applied again before every attempt. Pins that already hold their nodes keep
-     * the cheaper way: the first stress pass keeps the state band by band. */
+    if (effects & EFFECT_TETHERS) drape_tethers_prepare(world, s);
+    /* Pins that move their nodes (a pin that starts, a new target, a moving pin whose path changed
+     * its velocity) change the state before the first substep: then the whole state is kept first,
+     * so that a failed step undoes them too, and they are applied again before every attempt. Pins
+     * that already hold their nodes keep the cheaper way: the first stress pass keeps the state
+     * band by band. */
     const int pins = (effects & EFFECT_PINS) != 0;
-    const int keep_first = pins && drape_effects_pins_would_move(world, s);
+    const int keep_first = pins && drape_effects_pins_would_move(world, s, 1 / dt);
+    pin_path start;
+    start.along = 0;
+    start.inv_dt = 1 / dt;
+    start.substep_time = 0;
+    start.end = 0;
+    start.first_pass = 1;
     guard_budget budget;
     budget.time_step = dt;
     if (keep_first) {
@@ -399,13 +452,20 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     }
     double fastest2 = 0;
     for (int attempt = 0;; ++attempt) {
-        if (pins && (attempt == 0 || keep_first)) drape_effects_apply_pins(world, s, 0, s->count);
-        budget.internal = run_substeps(world, s, effects, flags, dt / (drape_real)substeps, substeps, parallel,
-                                       attempt == 0 && !keep_first, &budget.kinetic, &budget.custom);
+        if (pins && (attempt == 0 || keep_first)) drape_effects_apply_pins(world, s, 0, s->count, &start);
+        if (s->pins_moving) drape_effects_clear_pin_work(world, s);
+        budget.internal = run_substeps(world, s, effects, flags, dt, substeps, parallel, attempt == 0 && !keep_first,
+                                       &budget.kinetic, &budget.custom);
+        budget.pins = s->pins_moving ? drape_effects_pin_work(world, s, 1 / dt) : 0;
+        budget.tethers = 0;
+        if ((effects & EFFECT_TETHERS) && s->tethered_nodes > 0)
+            for (int32_t b = 0; b < s->band_count; ++b) budget.tethers += s->tether_work[b];
         if (drape_guard_accept(world, s, &budget, effects, &fastest2)) break;
         drape_guard_restore(s);
         s->rejected_steps += 1;
         if (substeps >= s->max_substeps) {
+            s->last_substeps = substeps;
+            s->needed_substeps = needed_substeps(world, s, dt);
             s->failed_steps += 1;
             return drape_world_fail(world, DRAPE_ERROR_UNSTABLE, "drape_world_step", DRAPE_MESSAGE_UNSTABLE);
         }
@@ -415,6 +475,8 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
         s->boost_steps_left = GUARD_BOOST_STEPS;
     }
     s->last_substeps = substeps;
+    s->needed_substeps = 0;
+    if (s->pins_moving) drape_effects_pins_arrived(world, s);
     s->iteration += 1;
     update_sleep(world, s, effects, fastest2);
     drape_local_frame_follow(world, s);

@@ -52,6 +52,8 @@ static const drape_api_table api_table = {
     .collider_set_pose = drape_collider_set_pose,
     .collider_get_geometry = drape_collider_get_geometry,
     .world_get_colliders = drape_world_get_colliders,
+    .surface_set_pin_targets = drape_surface_set_pin_targets,
+    .material_set_stiffness = drape_material_set_stiffness,
 };
 
 const drape_api_table* drape_get_api_table(uint32_t requested_version)

@@ -290,6 +290,7 @@ void drape_semi_implicit_update(const drape_world* world, surface* s, uint32_t e
         }
     }
     s->solver_last_iterations = iterations;
+    s->solver_iterations_total += iterations;
     s->solver_last_residual = (drape_real)relative;
     /* Said, not hidden: a substep whose CG stopped short of its tolerance is counted and logged
      * (this scheme has no line search; use "implicit" for stiff cloth at large steps). */

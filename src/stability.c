@@ -309,5 +309,5 @@ int drape_guard_accept(const drape_world* world, const surface* s, const guard_b
         }
     }
     const double floor = 1e-9 + 1e-6 * mass * (g > 0 ? g : 1) * (double)(s->h1 < s->h2 ? s->h1 : s->h2);
-    return sums.kinetic <= 2 * (budget->kinetic + budget->internal) + 2 * (sources + budget->custom) + floor;
+    return sums.kinetic <= 2 * (budget->kinetic + budget->internal) + 2 * (sources + budget->custom + budget->pins + budget->tethers) + floor;
 }

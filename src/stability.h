@@ -31,6 +31,8 @@ typedef struct guard_budget {
     double internal; ///< U at the start of the step (from the first force pass)
     double custom;   ///< the work bounds a custom effect reported over the step
     drape_real time_step; ///< dt of the whole step
+    double pins;     ///< the work bound of the moving pins over the step
+    double tethers;  ///< the kinetic energy the tethers' corrections added over the step
 } guard_budget;
 
 /// Kinetic energy from the band sums of drape_guard_sum_band.

@@ -109,6 +109,7 @@ static drape_message surface_def_problem(const drape_surface_def* def)
     if ((def->substeps < 1 && def->substeps != DRAPE_SUBSTEPS_AUTO) || def->substeps > 100000)
         return DRAPE_MESSAGE_SUBSTEPS;
     if (def->max_substeps < 1 || def->max_substeps > 100000) return DRAPE_MESSAGE_MAX_SUBSTEPS;
+    if (def->tethers != 0 && def->tethers != 1) return DRAPE_MESSAGE_SURFACE_TETHERS;
     if (!real_is_finite(def->max_speed) || def->max_speed < 0) return DRAPE_MESSAGE_MAX_SPEED;
     if (!real_is_finite(def->sleep_speed) || def->sleep_speed < 0) return DRAPE_MESSAGE_SLEEP_SPEED;
     const double h1 = (double)def->size[0] / (def->resolution[0] - 1), h2 = (double)def->size[1] / (def->resolution[1] - 1);
@@ -144,7 +145,8 @@ drape_result drape_surface_create(drape_world* world, const drape_surface_def* d
     if (count > world->def.node_capacity - world->node_count)
         return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_NODE_CAPACITY_USED);
     /* May compact the pool: surface pointers taken before this call are stale after it. */
-    unsigned char* block = drape_memory_pool_alloc(&world->pool, drape_layout_bytes(m, n, def->integrator), (uint32_t)slot_index);
+    unsigned char* block =
+        drape_memory_pool_alloc(&world->pool, drape_layout_bytes(m, n, def->integrator, def->tethers), (uint32_t)slot_index);
     if (!block) return drape_world_fail(world, DRAPE_ERROR_OUT_OF_MEMORY, caller, DRAPE_MESSAGE_MEMORY_FULL);
     surface* s = (surface*)(void*)block;
     memset(s, 0, sizeof *s);
@@ -152,6 +154,7 @@ drape_result drape_surface_create(drape_world* world, const drape_surface_def* d
     s->n = n;
     s->count = (int32_t)count;
     s->integrator = def->integrator; /* the layout depends on it */
+    s->tethers = def->tethers;       /* and on this */
     drape_layout_arrays(s);
     drape_layout_init(s, def);
     drape_world_take_slot(world, slot_index, s, out_surface);
@@ -358,6 +361,9 @@ drape_result drape_surface_get_info(const drape_world* world, drape_surface_id s
     info->newton_iterations = s->newton_last_iterations;
     info->newton_residual = s->newton_last_residual;
     info->unconverged_steps = s->unconverged_steps;
+    info->needed_substeps = s->needed_substeps;
+    info->solver_iterations_total = s->solver_iterations_total;
+    info->tethered_nodes = s->tethered_nodes;
     info->rejected_steps = s->rejected_steps;
     info->failed_steps = s->failed_steps;
     info->asleep = s->asleep;
@@ -434,8 +440,10 @@ drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface
     reach = rest_reach > reach ? rest_reach : reach;
     for (const constraint_record* pin = drape_constraints_first(&world->constraints, &s->pins); pin;
          pin = drape_constraints_next(&world->constraints, pin))
-        for (int a = 0; a < 3; ++a)
+        for (int a = 0; a < 3; ++a) {
             if (pin->has_target && fabs((double)pin->value[a]) > reach) reach = fabs((double)pin->value[a]);
+            if (fabs((double)pin->start[a]) > reach) reach = fabs((double)pin->start[a]); /* a moving pin's start */
+        }
     const double far = fabs(origin[0]) + fabs(origin[1]) + fabs(origin[2]) + 1.7320508075688772 * reach;
     if (!(far <= DRAPE_MAX_COORDINATE))
         return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_COORDINATE_RANGE);
@@ -489,6 +497,11 @@ static drape_result add_record(drape_world* world, surface* s, const int32_t nod
     c->until = until;
     if (pin && has_target) surface_to_local(s, value, c->value); /* a target is a position */
     else for (int a = 0; a < 3; ++a) c->value[a] = has_value ? value[a] : 0;
+    if (pin) {
+        const drape_real rest[3] = {s->rx[c->node], s->ry[c->node], s->rz[c->node]};
+        for (int a = 0; a < 3; ++a) c->start[a] = has_target ? c->value[a] : rest[a];
+        s->tethers_dirty = 1;
+    }
     drape_layout_update_effects(s);
     surface_wake_up(s);
     return DRAPE_OK;
@@ -525,6 +538,53 @@ drape_result drape_surface_clear_constraints(drape_world* world, drape_surface_i
     if (!s) return result;
     drape_constraints_release(&world->constraints, &s->pins);
     drape_constraints_release(&world->constraints, &s->forces);
+    s->pins_moving = 0;
+    s->tethers_dirty = 1;
+    s->tethered_nodes = 0;
     drape_layout_update_effects(s);
     return DRAPE_OK;
 }
+
+drape_result drape_surface_set_pin_targets(drape_world* world, drape_surface_id surface_id, int32_t first_pin,
+                                           int32_t count, const drape_real* xyz)
+{
+    static const char caller[] = "drape_surface_set_pin_targets";
+    drape_result result;
+    surface* s = resolve_idle(world, surface_id, caller, &result);
+    if (!s) return result;
+    if (!xyz && count > 0) return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_NULL_ARGUMENT);
+    if (first_pin < 0 || count < 0 || count > s->pins.count - first_pin)
+        return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_PIN_RANGE);
+    /* Check everything before changing anything; targets obey the limit of every position. */
+    for (int32_t j = 0; j < count; ++j) {
+        if (!real_all_finite(xyz + 3 * j, 3))
+            return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_PIN_TARGETS_NOT_FINITE);
+        if (!real_all_within(xyz + 3 * j, 3, DRAPE_MAX_COORDINATE))
+            return drape_world_fail(world, DRAPE_ERROR_INVALID_ARGUMENT, caller, DRAPE_MESSAGE_COORDINATE_RANGE);
+    }
+    constraint_record* c = drape_constraints_at(&world->constraints, &s->pins, first_pin);
+    for (int32_t j = 0; j < count; ++j, c = drape_constraints_next(&world->constraints, c)) {
+        DRAPE_ASSERT(c != NULL);
+        drape_real local[3];
+        surface_to_local(s, xyz + 3 * j, local);
+        if (drape_constraints_retarget(c, local)) s->pins_moving = 1;
+    }
+    surface_wake_up(s);
+    return DRAPE_OK;
+}
+
+drape_result drape_material_set_stiffness(drape_material* material, drape_real stretch_stiffness,
+                                          drape_real bending_stiffness)
+{
+    if (!material || !real_is_finite(stretch_stiffness) || !real_is_finite(bending_stiffness) ||
+        stretch_stiffness < 0 || bending_stiffness < 0)
+        return DRAPE_ERROR_INVALID_ARGUMENT;
+    /* docs/materials.md: W = Phi eps^2 with eps11 = (1 + e)^2 - 1 ~ 2e gives W = 4 Phi e^2 = Y e^2 / 2;
+     * W = Psi kappa^2 = D kappa^2 / 2. */
+    for (int a = 0; a < 3; ++a) {
+        material->metric[a] = stretch_stiffness / 8;
+        material->curvature[a] = bending_stiffness / 2;
+    }
+    return DRAPE_OK;
+}
+

@@ -48,7 +48,8 @@ enum surface_effect {
     EFFECT_PINS = 1u << 4,
     EFFECT_FORCES = 1u << 5,
     EFFECT_CUSTOM = 1u << 6,
-    EFFECT_CONTACT = 1u << 7 ///< the world has colliders (src/contact.h)
+    EFFECT_CONTACT = 1u << 7, ///< the world has colliders (src/contact.h)
+    EFFECT_TETHERS = 1u << 8  ///< def.tethers and at least one pin
 };
 
 /// Material coefficients as the kernels use them: dW/deps and dW/dkappa per component.
@@ -78,6 +79,12 @@ typedef struct surface {
     surface_coefficients coefficients;
     int32_t degenerate_nodes;
     int32_t last_substeps, rejected_steps, failed_steps;
+    int32_t needed_substeps;     ///< after a failed step: the substeps the stability estimate asked for
+    int64_t solver_iterations_total; ///< CG iterations summed over the surface's steps
+    int32_t pins_moving;         ///< 1 when a pin target was set since the last accepted step
+    int32_t tethers;             ///< the def's tethers (src/tethers.h)
+    int32_t tethers_dirty;       ///< 1 when pins were added or removed since the tethers were computed
+    int32_t tethered_nodes;      ///< nodes with a tether after the last computation
     int32_t boost_substeps, boost_steps_left; ///< the guard's raised substeps and how long they last
     int32_t backup_verlet_started;
     drape_real solver_tolerance;        ///< semi-implicit: relative residual at which CG stops
@@ -115,6 +122,12 @@ typedef struct surface {
     drape_result last_result;    ///< of the last step
     drape_real* band_scratch;    ///< 9 m reals a band: the gather pass's three vector rows
     double* band_energy;         ///< per band, summed in band order so threads do not change it
+    /* tethers (only with def.tethers; NULL otherwise; src/tethers.h) */
+    int32_t* tether_anchor;      ///< per node: the pinned node it is tethered to, -1 for none
+    drape_real* tether_limit;    ///< per node: its rest geodesic distance to the anchor
+    double* tether_distance;     ///< the search's scratch: tentative distances
+    int32_t *tether_heap, *tether_slot; ///< the search's scratch: the heap and each node's place in it
+    double* tether_work;         ///< per band: the energy the corrections added over the current step
     int32_t* band_degenerate;
 } surface;
 
@@ -137,8 +150,8 @@ static inline void surface_to_world(const surface* s, const drape_real local[3],
 #define SURFACE_BAND_ROWS 16
 
 /// Bytes of the arrays and header of an m x n surface with this integrator (the implicit one adds
-/// its solver's arrays).
-size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator);
+/// its solver's arrays) and, with tethers, the tethers' arrays.
+size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator, int32_t tethers);
 /// Upper bound of drape_layout_bytes over all shapes: fixed part + per node part times node count.
 size_t drape_layout_bytes_fixed(void);
 size_t drape_layout_bytes_per_node(void);

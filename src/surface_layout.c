@@ -5,6 +5,7 @@
 #include "implicit.h"
 #include "model.h"
 #include "stability.h"
+#include "tethers.h"
 #include "world.h"
 
 #include <string.h>
@@ -31,26 +32,31 @@ static size_t node_array_bytes(int32_t count)
 
 static int32_t band_count_of(int32_t n) { return (n + SURFACE_BAND_ROWS - 1) / SURFACE_BAND_ROWS; }
 
-size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator)
+size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator, int32_t tethers)
 {
     const int32_t count = m * n, bands = band_count_of(n);
     return memory_align(sizeof(surface)) + NODE_ARRAYS * node_array_bytes(count) + array_bytes(9 * m * bands) +
            3 * array_bytes(m) + 3 * array_bytes(n) + memory_align(sizeof(double) * (size_t)bands) +
            memory_align(sizeof(int32_t) * (size_t)bands) +
-           (integrator == DRAPE_INTEGRATOR_IMPLICIT ? drape_implicit_bytes(m, n) : 0);
+           (integrator == DRAPE_INTEGRATOR_IMPLICIT ? drape_implicit_bytes(m, n) : 0) +
+           (tethers ? drape_tethers_bytes(count, bands) : 0);
 }
 
-/* The bounds cover the implicit solver's arrays, which any surface of the world may ask for. */
+/* The bounds cover the implicit solver's and the tethers' arrays, which any surface of the world
+ * may ask for. */
 size_t drape_layout_bytes_fixed(void)
 {
     return memory_align(sizeof(surface)) + NODE_ARRAYS * NODE_ARRAY_SLACK + (ALL_ARRAYS - NODE_ARRAYS) * MEMORY_ALIGN +
-           2 * MEMORY_ALIGN + drape_implicit_bytes_fixed();
+           2 * MEMORY_ALIGN + drape_implicit_bytes_fixed() + drape_tethers_bytes_fixed();
 }
 
 /* With m, n >= 3 and B = ceil(n / 16) bands: 9 m B <= 9 m n / 16 + 9 m, 9 m + 3 m <= 4 m n,
  * 3 n <= m n and the 12 bytes a band <= one real a node, so NODE_ARRAYS + 7 reals a node bound
  * everything and surface_bytes <= fixed + count * per_node for every shape. */
-size_t drape_layout_bytes_per_node(void) { return sizeof(drape_real) * (NODE_ARRAYS + 7) + drape_implicit_bytes_per_node(); }
+size_t drape_layout_bytes_per_node(void)
+{
+    return sizeof(drape_real) * (NODE_ARRAYS + 7) + drape_implicit_bytes_per_node() + drape_tethers_bytes_per_node();
+}
 
 void drape_layout_arrays(surface* s)
 {
@@ -81,7 +87,8 @@ void drape_layout_arrays(surface* s)
     s->band_degenerate = (int32_t*)(void*)cursor;
     cursor += memory_align(sizeof(int32_t) * (size_t)s->band_count);
     s->implicit = NULL;
-    if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) drape_implicit_layout(s, cursor);
+    if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) cursor += drape_implicit_layout(s, cursor);
+    if (s->tethers) drape_tethers_layout(s, cursor);
 }
 
 static void edge_weights(int32_t count, drape_real h, int32_t zeroed, drape_real* area, drape_real* w, drape_real* w2nd)
@@ -104,6 +111,7 @@ void drape_layout_update_effects(surface* s)
     if (s->pins.count > 0) e |= EFFECT_PINS;
     if (s->forces.count > 0) e |= EFFECT_FORCES;
     if (s->effect) e |= EFFECT_CUSTOM;
+    if (s->tethers && s->pins.count > 0) e |= EFFECT_TETHERS;
     s->effects_own = e;
 }
 
@@ -111,6 +119,7 @@ void drape_layout_init(surface* s, const drape_surface_def* def)
 {
     const int32_t m = s->m, n = s->n;
     s->boundary = def->boundary;
+    s->tethers_dirty = 1;
     s->integrator = def->integrator;
     s->substeps = def->substeps;
     s->max_substeps = def->max_substeps;

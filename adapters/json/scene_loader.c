@@ -38,12 +38,14 @@ typedef struct item {
     int32_t l; /* the node's l, or the row's l */
     int32_t has_target;
     drape_real vector[3]; /* the pin's target or the force */
+    int32_t key_first;    /* a moving pin's "motion" keys: keys[key_first .. key_first + key_count) */
+    int32_t key_count;    /* 0: the pin does not move */
 } item;
 
-/* One keyframe of a "motion": the offset from the rest pose at a time (seconds). */
+/* One keyframe of a "motion" (of a pin or a collider): the offset at a time (seconds). */
 typedef struct motion_key {
     double time;
-    drape_real offset[3];
+    double offset[3];
 } motion_key;
 
 /* One collider of environment.colliders: the core's def and its motion keys, if any. */
@@ -62,9 +64,10 @@ typedef struct loader {
     scene_collider* colliders;
     int32_t collider_capacity;
     int32_t collider_count;
-    motion_key* keys;
+    motion_key* keys;       /* the motion keyframes of pins and colliders */
     int32_t key_capacity;
     int32_t key_count;
+    int32_t moving_pins;    /* pin records that have motion keys */
     int64_t records[2]; /* pin and force records after expansion */
     int32_t m;
     int32_t n;
@@ -490,10 +493,39 @@ static drape_scene_result read_choice(loader* L, int32_t index, const char* cons
 
 /* ---- sections ---- */
 
+/* A stiffness in physical units given instead of its twin: the twin's key must be absent. */
+static drape_scene_result refuse_twin(loader* L, int32_t index, int32_t twin, const char* key, const char* twin_key) {
+    if (twin < 0) {
+        return DRAPE_SCENE_OK;
+    }
+    return FAIL(L, index, "give either \"%s\" or \"%s\" (line %ld, column %ld), not both", key, twin_key,
+                (long)L->tokens[twin].line, (long)L->tokens[twin].column);
+}
+
+/* "stretch_stiffness" Y (N/m) and "bending_stiffness" D (N m) set metric = Y / 8 and curvature =
+ * D / 2 entry by entry (docs/materials.md derives both from the energy). */
+static drape_scene_result read_stiffness(loader* L, int32_t index, int32_t twin, const char* key, const char* twin_key,
+                                         double factor, drape_real out[3]) {
+    drape_real stiffness[3];
+    int32_t a;
+    drape_scene_result result = refuse_twin(L, index, twin, key, twin_key);
+    if (result == DRAPE_SCENE_OK) {
+        result = read_tensor(L, index, NON_NEGATIVE, stiffness);
+    }
+    if (result != DRAPE_SCENE_OK) {
+        return result;
+    }
+    for (a = 0; a < 3; a++) {
+        out[a] = (drape_real)((double)stiffness[a] * factor);
+    }
+    return DRAPE_SCENE_OK;
+}
+
 static drape_scene_result read_material(loader* L, int32_t index, drape_material* material) {
-    static const char* const names[] = {"density", "damping", "metric", "curvature", "coupling", "thickness", "friction"};
-    int32_t v[7];
-    drape_scene_result status = scan_object(L, index, names, 7, v);
+    static const char* const names[] = {"density", "damping", "metric", "curvature", "coupling",
+                                        "stretch_stiffness", "bending_stiffness", "thickness", "friction"};
+    int32_t v[9];
+    drape_scene_result status = scan_object(L, index, names, 9, v);
     if (status != DRAPE_SCENE_OK) {
         return status;
     }
@@ -502,8 +534,12 @@ static drape_scene_result read_material(loader* L, int32_t index, drape_material
     WITH_KEY(L, status, "metric", v[2], read_tensor(L, v[2], NON_NEGATIVE, material->metric));
     WITH_KEY(L, status, "curvature", v[3], read_tensor(L, v[3], NON_NEGATIVE, material->curvature));
     WITH_KEY(L, status, "coupling", v[4], read_tensor(L, v[4], ANY_SIGN, material->coupling));
-    WITH_KEY(L, status, "thickness", v[5], read_real(L, v[5], POSITIVE, &material->thickness));
-    WITH_KEY(L, status, "friction", v[6], read_real(L, v[6], NON_NEGATIVE, &material->friction));
+    WITH_KEY(L, status, "stretch_stiffness", v[5],
+             read_stiffness(L, v[5], v[2], "stretch_stiffness", "metric", 1.0 / 8.0, material->metric));
+    WITH_KEY(L, status, "bending_stiffness", v[6],
+             read_stiffness(L, v[6], v[3], "bending_stiffness", "curvature", 1.0 / 2.0, material->curvature));
+    WITH_KEY(L, status, "thickness", v[7], read_real(L, v[7], POSITIVE, &material->thickness));
+    WITH_KEY(L, status, "friction", v[8], read_real(L, v[8], NON_NEGATIVE, &material->friction));
     return status;
 }
 
@@ -639,7 +675,7 @@ static drape_scene_result read_fluid(loader* L, int32_t index) {
 /* A "motion": a list of keyframes {"time": t, "offset": [dx, dy, dz]}, times in seconds >= 0 and
  * increasing. Self-contained (it needs only the loader's value readers), so that pins and
  * colliders can share it: the keys go to keys[0..capacity), their number to *count. */
-static drape_scene_result read_motion(loader* L, int32_t index, motion_key* keys, int32_t capacity, int32_t* count) {
+static drape_scene_result read_keyframes(loader* L, int32_t index, motion_key* keys, int32_t capacity, int32_t* count) {
     static const char* const names[] = {"time", "offset"};
     int32_t i;
     int32_t element = index + 1;
@@ -676,10 +712,18 @@ static drape_scene_result read_motion(loader* L, int32_t index, motion_key* keys
             pop(L, mark);
             return result;
         }
-        WITH_KEY(L, status, "offset", v[1], read_reals(L, v[1], 3, ANY_SIGN, key.offset));
-        if (status != DRAPE_SCENE_OK) {
-            pop(L, mark);
-            return status;
+        {
+            drape_real offset[3];
+            int32_t a;
+            WITH_KEY(L, status, "offset", v[1],
+                     read_bounded(L, v[1], 3, DRAPE_MAX_COORDINATE, "m, DRAPE_MAX_COORDINATE", offset));
+            if (status != DRAPE_SCENE_OK) {
+                pop(L, mark);
+                return status;
+            }
+            for (a = 0; a < 3; a++) {
+                key.offset[a] = (double)offset[a];
+            }
         }
         if (i >= capacity) {
             pop(L, mark);
@@ -808,7 +852,7 @@ static drape_scene_result read_collider(loader* L, int32_t index) {
     if (v[2] >= 0) {
         size_t mark = push_key(L, "motion");
         c.first_key = L->key_count;
-        result = read_motion(L, v[2], L->keys + L->key_count, L->key_capacity - L->key_count, &c.key_count);
+        result = read_keyframes(L, v[2], L->keys + L->key_count, L->key_capacity - L->key_count, &c.key_count);
         pop(L, mark);
         if (result != DRAPE_SCENE_OK) {
             return result;
@@ -1011,10 +1055,22 @@ static drape_scene_result read_interval(loader* L, int32_t from_index, int32_t u
     return from_ok;
 }
 
+/* One key {"time": t, "offset": [dx, dy, dz]}; after must be below t (the previous key's time). */
+/* A pin's "motion": its keyframes, read as a collider's are. */
+static drape_scene_result read_pin_motion(loader* L, int32_t index, item* prototype) {
+    drape_scene_result result;
+    prototype->key_first = L->key_count;
+    result = read_keyframes(L, index, L->keys + L->key_count, L->key_capacity - L->key_count, &prototype->key_count);
+    if (result == DRAPE_SCENE_OK) {
+        L->key_count += prototype->key_count;
+    }
+    return result;
+}
+
 static drape_scene_result read_constraint(loader* L, int32_t index, int32_t kind) {
-    static const char* const pin_names[] = {"nodes", "from", "until", "target"};
+    static const char* const pin_names[] = {"nodes", "from", "until", "target", "motion"};
     static const char* const force_names[] = {"nodes", "force", "from", "until"};
-    int32_t v[4];
+    int32_t v[5];
     int32_t nodes;
     int32_t from;
     int32_t until;
@@ -1022,7 +1078,7 @@ static drape_scene_result read_constraint(loader* L, int32_t index, int32_t kind
     item prototype;
     drape_scene_result vector_ok = DRAPE_SCENE_OK;
     drape_scene_result nodes_ok = DRAPE_SCENE_OK;
-    drape_scene_result status = scan_object(L, index, kind == ITEM_PIN ? pin_names : force_names, 4, v);
+    drape_scene_result status = scan_object(L, index, kind == ITEM_PIN ? pin_names : force_names, kind == ITEM_PIN ? 5 : 4, v);
     drape_scene_result result;
     if (status != DRAPE_SCENE_OK) {
         return status;
@@ -1050,9 +1106,16 @@ static drape_scene_result read_constraint(loader* L, int32_t index, int32_t kind
                      ? read_bounded(L, vector, 3, DRAPE_MAX_COORDINATE, "m, DRAPE_MAX_COORDINATE", prototype.vector)
                      : read_bounded(L, vector, 3, DRAPE_MAX_FORCE, "N, DRAPE_MAX_FORCE", prototype.vector));
     }
+    if (kind == ITEM_PIN) {
+        WITH_KEY(L, status, "motion", v[4], read_pin_motion(L, v[4], &prototype));
+    }
     {
         int32_t first = L->item_count;
+        int64_t records = L->records[ITEM_PIN];
         WITH_KEY(L, nodes_ok, "nodes", nodes, read_nodes(L, nodes, &prototype));
+        if (prototype.key_count > 0) {
+            L->moving_pins += (int32_t)(L->records[ITEM_PIN] - records);
+        }
         if (nodes >= 0 && nodes_ok == DRAPE_SCENE_OK && prototype.has_target &&
             (L->item_count - first != 1 || L->items[first].set != SET_NODE)) {
             size_t mark = push_key(L, "target");
@@ -1117,16 +1180,24 @@ static drape_scene_result read_tolerance(loader* L, int32_t index, drape_real* t
     return result;
 }
 
+static drape_scene_result read_boolean(loader* L, int32_t index, int32_t* out) {
+    if (L->tokens[index].type != DRAPE_JSON_TRUE && L->tokens[index].type != DRAPE_JSON_FALSE) {
+        return fail_expected(L, index, "true or false");
+    }
+    *out = L->tokens[index].type == DRAPE_JSON_TRUE;
+    return DRAPE_SCENE_OK;
+}
+
 static drape_scene_result read_simulation(loader* L, int32_t index) {
     static const char* const names[] = {"integrator", "time_step", "iterations", "frame_every", "substeps",
                                         "boundary",   "pins",      "forces",     "solver_tolerance",
-                                        "solver_iterations", "newton_tolerance", "newton_iterations"};
+                                        "solver_iterations", "newton_tolerance", "newton_iterations", "tethers"};
     static const char* const boundaries[] = {"inward", "zeroed"};
     drape_surface_def* def = &L->scene->surface_def;
-    int32_t v[12];
+    int32_t v[13];
     int32_t boundary = 0;
     drape_scene_result boundary_ok = DRAPE_SCENE_OK;
-    drape_scene_result status = scan_object(L, index, names, 12, v);
+    drape_scene_result status = scan_object(L, index, names, 13, v);
     if (status != DRAPE_SCENE_OK) {
         return status;
     }
@@ -1150,6 +1221,7 @@ static drape_scene_result read_simulation(loader* L, int32_t index) {
     WITH_KEY(L, status, "solver_iterations", v[9], read_int32(L, v[9], 1, 100000, "", &def->solver_iterations));
     WITH_KEY(L, status, "newton_tolerance", v[10], read_tolerance(L, v[10], &def->newton_tolerance));
     WITH_KEY(L, status, "newton_iterations", v[11], read_int32(L, v[11], 1, 1000, "", &def->newton_iterations));
+    WITH_KEY(L, status, "tethers", v[12], read_boolean(L, v[12], &def->tethers));
     return status != DRAPE_SCENE_OK ? status : boundary_ok;
 }
 
@@ -1180,8 +1252,9 @@ static drape_scene_result read_root(loader* L) {
 
 /* ---- public functions ---- */
 
+/* Each token may become one constraint item and one motion key at most. */
 static size_t bytes_per_token(void) {
-    return sizeof(drape_json_token) + sizeof(item);
+    return sizeof(drape_json_token) + sizeof(item) + sizeof(motion_key);
 }
 
 /* A collider takes at least 7 tokens ({"shape": "plane", "point": [...], ...} takes 13, a sphere
@@ -1325,6 +1398,7 @@ static drape_scene_result parse_scene(const char* text, size_t length, void* wor
     scene->collider_count = L.collider_count;
     scene->internal_colliders = L.colliders;
     scene->internal_keys = L.keys;
+    scene->moving_pin_count = L.moving_pins;
     return DRAPE_SCENE_OK;
 }
 
@@ -1366,7 +1440,52 @@ static drape_scene_result build_failure(const drape_scene* scene, drape_scene_er
     return result;
 }
 
-static drape_result add_record(drape_world* world, drape_surface_id surface_id, const item* it, int32_t k, int32_t l) {
+/* The offset of a moving pin at time t: linear between keys, the first key's before it, the last
+ * key's after it. */
+static void motion_offset(const motion_key* keys, int32_t count, double t, double offset[3]) {
+    int32_t a;
+    int32_t i = 0;
+    if (t <= keys[0].time || count == 1) {
+        memcpy(offset, keys[0].offset, sizeof keys[0].offset);
+        return;
+    }
+    if (t >= keys[count - 1].time) {
+        memcpy(offset, keys[count - 1].offset, sizeof keys[0].offset);
+        return;
+    }
+    while (i + 1 < count && keys[i + 1].time <= t) {
+        i++;
+    }
+    {
+        const double f = (t - keys[i].time) / (keys[i + 1].time - keys[i].time);
+        for (a = 0; a < 3; a++) {
+            offset[a] = keys[i].offset[a] + f * (keys[i + 1].offset[a] - keys[i].offset[a]);
+        }
+    }
+}
+
+/* Where a moving pin of node [k, l] sits at time t: its target (or the rest position, computed as
+ * the core computes it) plus the offset. */
+static void motion_target(const drape_scene* scene, const item* it, int32_t k, int32_t l, double t, drape_real out[3]) {
+    const drape_surface_def* def = &scene->surface_def;
+    const motion_key* keys = (const motion_key*)scene->internal_keys + it->key_first;
+    double offset[3];
+    int32_t a;
+    motion_offset(keys, it->key_count, t, offset);
+    for (a = 0; a < 3; a++) {
+        drape_real base = it->vector[a];
+        if (!it->has_target) {
+            const drape_real h1 = def->size[0] / (drape_real)(def->resolution[0] - 1);
+            const drape_real h2 = def->size[1] / (drape_real)(def->resolution[1] - 1);
+            const drape_real u = h1 * (drape_real)k, v = h2 * (drape_real)l;
+            base = def->origin[a] + u * def->axis1[a] + v * def->axis2[a];
+        }
+        out[a] = (drape_real)((double)base + offset[a]);
+    }
+}
+
+static drape_result add_record(const drape_scene* scene, drape_world* world, drape_surface_id surface_id,
+                               const item* it, int32_t k, int32_t l) {
     if (it->kind == ITEM_PIN) {
         drape_pin_def pin = drape_default_pin_def();
         pin.node[0] = k;
@@ -1375,6 +1494,11 @@ static drape_result add_record(drape_world* world, drape_surface_id surface_id, 
         pin.until = it->until;
         pin.has_target = it->has_target;
         memcpy(pin.target, it->vector, sizeof pin.target);
+        if (it->key_count > 0) {
+            /* A moving pin starts where its motion is at time 0. */
+            pin.has_target = 1;
+            motion_target(scene, it, k, l, 0.0, pin.target);
+        }
         return drape_surface_add_pin(world, surface_id, &pin);
     } else {
         drape_force_def force = drape_default_force_def();
@@ -1435,14 +1559,14 @@ drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, siz
         const item* it = &items[i];
         int32_t j;
         if (it->set == SET_NODE) {
-            r = add_record(world, surface_id, it, it->k, it->l);
+            r = add_record(scene, world, surface_id, it, it->k, it->l);
         } else if (it->set == SET_ROW) {
             for (j = 0; j < scene->surface_def.resolution[0] && r == DRAPE_OK; j++) {
-                r = add_record(world, surface_id, it, j, it->l);
+                r = add_record(scene, world, surface_id, it, j, it->l);
             }
         } else {
             for (j = 0; j < scene->surface_def.resolution[1] && r == DRAPE_OK; j++) {
-                r = add_record(world, surface_id, it, it->k, j);
+                r = add_record(scene, world, surface_id, it, it->k, j);
             }
         }
     }
@@ -1468,29 +1592,6 @@ drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, siz
     return DRAPE_SCENE_OK;
 }
 
-/* The offset of a motion at time t: linear between keys, held before the first and after the last. */
-static void motion_offset(const motion_key* keys, int32_t count, double t, drape_real offset[3]) {
-    int32_t i = 0;
-    int32_t a;
-    if (t <= keys[0].time || count == 1) {
-        memcpy(offset, keys[0].offset, 3 * sizeof offset[0]);
-        return;
-    }
-    if (t >= keys[count - 1].time) {
-        memcpy(offset, keys[count - 1].offset, 3 * sizeof offset[0]);
-        return;
-    }
-    while (i + 1 < count && keys[i + 1].time < t) {
-        i++;
-    }
-    {
-        const double f = (t - keys[i].time) / (keys[i + 1].time - keys[i].time);
-        for (a = 0; a < 3; a++) {
-            offset[a] = (drape_real)((double)keys[i].offset[a] + f * ((double)keys[i + 1].offset[a] - (double)keys[i].offset[a]));
-        }
-    }
-}
-
 drape_scene_result drape_scene_move_colliders(const drape_scene* scene, drape_world* world, double time) {
     drape_collider_id ids[DRAPE_SCENE_MAX_COLLIDERS];
     size_t count = 0;
@@ -1513,14 +1614,55 @@ drape_scene_result drape_scene_move_colliders(const drape_scene* scene, drape_wo
         return DRAPE_SCENE_ERROR_INVALID_ARGUMENT;
     }
     for (i = 0; i < scene->collider_count; i++) {
-        drape_real offset[3];
+        double offset[3];
+        drape_real translation[3];
+        int32_t a;
         if (colliders[i].key_count == 0) {
             continue;
         }
         motion_offset(keys + colliders[i].first_key, colliders[i].key_count, time, offset);
-        if (drape_collider_set_pose(world, ids[i], NULL, offset) != DRAPE_OK) {
+        for (a = 0; a < 3; a++) {
+            translation[a] = (drape_real)offset[a];
+        }
+        if (drape_collider_set_pose(world, ids[i], NULL, translation) != DRAPE_OK) {
             return DRAPE_SCENE_ERROR_INVALID_ARGUMENT;
         }
+    }
+    return DRAPE_SCENE_OK;
+}
+
+drape_scene_result drape_scene_apply_motion(const drape_scene* scene, drape_world* world, drape_surface_id surface_id,
+                                            double time, drape_scene_error* error) {
+    const item* items;
+    int32_t pin = 0;
+    int32_t i;
+    clear_error(error);
+    if (scene == NULL || scene->internal_items == NULL || !(time >= 0) || !(time < HUGE_VAL)) {
+        return argument_failure(error, "scene is NULL or not parsed, or time is not a finite number >= 0");
+    }
+    items = (const item*)scene->internal_items;
+    for (i = 0; i < scene->internal_item_count; i++) {
+        const item* it = &items[i];
+        const int32_t count = it->set == SET_NODE ? 1 : (it->set == SET_ROW ? scene->surface_def.resolution[0]
+                                                                           : scene->surface_def.resolution[1]);
+        int32_t j;
+        if (it->kind != ITEM_PIN) {
+            continue;
+        }
+        for (j = 0; j < count && it->key_count > 0; j++) {
+            const int32_t k = it->set == SET_NODE ? it->k : (it->set == SET_ROW ? j : it->k);
+            const int32_t l = it->set == SET_NODE ? it->l : (it->set == SET_ROW ? it->l : j);
+            drape_real target[3];
+            drape_result r;
+            motion_target(scene, it, k, l, time, target);
+            r = drape_surface_set_pin_targets(world, surface_id, pin + j, 1, target);
+            if (r != DRAPE_OK) {
+                char message[256];
+                snprintf(message, sizeof message, "the core refused a pin target: %s", drape_result_string(r));
+                return build_failure(scene, error, DRAPE_SCENE_ERROR_CORE, r, "simulation.pins", message);
+            }
+        }
+        pin += count;
     }
     return DRAPE_SCENE_OK;
 }

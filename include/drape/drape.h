@@ -81,6 +81,8 @@ typedef double drape_real;
 #define drape_collider_set_pose drape_collider_set_pose_f64
 #define drape_collider_get_geometry drape_collider_get_geometry_f64
 #define drape_world_get_colliders drape_world_get_colliders_f64
+#define drape_surface_set_pin_targets drape_surface_set_pin_targets_f64
+#define drape_material_set_stiffness drape_material_set_stiffness_f64
 #else
 /// The scalar type of every position, velocity, force and parameter: float in this build.
 typedef float drape_real;
@@ -193,7 +195,11 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_COLLIDER_FRICTION, 68, "friction must be finite and >= 0, or DRAPE_FRICTION_MATERIAL") \
     X(DRAPE_MESSAGE_COLLIDER_HANDLE, 69, "the collider handle is null, stale or from another world") \
     X(DRAPE_MESSAGE_COLLIDER_POSE, 90, "the pose's rotation must be orthonormal and right-handed, its translation finite") \
-    X(DRAPE_MESSAGE_MATERIAL_CONTACT, 91, "material thickness must be finite and > 0, friction finite and >= 0")
+    X(DRAPE_MESSAGE_MATERIAL_CONTACT, 91, "material thickness must be finite and > 0, friction finite and >= 0") \
+    X(DRAPE_MESSAGE_PIN_RANGE, 70, "first_pin and count must name pins the surface has") \
+    X(DRAPE_MESSAGE_PIN_TARGETS_NOT_FINITE, 71, "the pin targets hold a NaN or an infinity") \
+    X(DRAPE_MESSAGE_MATERIAL_STIFFNESS, 72, "stretch and bending stiffness must be finite and >= 0") \
+    X(DRAPE_MESSAGE_SURFACE_TETHERS, 73, "tethers must be 0 or 1")
 
 /// The id of each message of DRAPE_MESSAGES.
 #define DRAPE_MESSAGE_ENUM_ENTRY(id, number, text) id = number,
@@ -336,6 +342,8 @@ typedef struct drape_surface_def {
     drape_effect_fn* effect; ///< optional custom effect, called each substep
     void* effect_user;      ///< passed to effect
     void* user_data;        ///< yours; returned by drape_surface_get_info
+    int32_t tethers;        ///< 1: each free node stays within its rest geodesic distance (along the grid) of its
+                            ///< nearest active pin, a one-sided limit (explicit integrators); 0 (default) off. (0.3)
     uint32_t internal_value; ///< set by drape_default_surface_def(); do not touch
     /* 0.3 */
     drape_real newton_tolerance; ///< implicit only: Newton stops when |grad| <= this times its scale, in (0, 1) (default 1e-2)
@@ -400,6 +408,10 @@ typedef struct drape_surface_info {
     int32_t newton_iterations;  ///< implicit: Newton steps of the last substep
     drape_real newton_residual; ///< implicit: decrement / scale reached in the last substep (docs/implicit.md)
     int32_t unconverged_steps;  ///< substeps whose solver stopped short of its tolerance, since creation (logged)
+    int32_t needed_substeps; ///< after a step that failed (DRAPE_ERROR_UNSTABLE): the substeps the stability estimate
+                             ///< asked for at its dt (-1 if it had none), else 0. (0.3)
+    int64_t solver_iterations_total; ///< semi-implicit: CG iterations summed over every step. (0.3)
+    int32_t tethered_nodes;  ///< nodes under a tether (tethers on and a pin active), from the last recomputation. (0.3)
 } drape_surface_info;
 
 /// Energies of a surface in joules: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).
@@ -569,6 +581,20 @@ DRAPE_API drape_result drape_collider_get_geometry(const drape_world* world, dra
 /// destroyed one) into ids, up to capacity; *count gets the number of live colliders.
 DRAPE_API drape_result drape_world_get_colliders(const drape_world* world, drape_collider_id* ids,
                                                  size_t capacity, size_t* count);
+/// Moving attachments: gives pins first_pin .. first_pin + count - 1 (numbered from 0 in the order
+/// drape_surface_add_pin added them, so a pin's number is info.pin_count before its add) the targets
+/// xyz (3 count finite reals, world coordinates), for the end of the next drape_world_step. That step
+/// carries each node along the straight line from where its pin held it to the target, through its
+/// substeps, with the line's velocity (target - start) / dt; a still pin is held with velocity 0. Call it
+/// once a frame before the step; a failed step keeps the targets and leaves every node as it was. (0.3)
+DRAPE_API drape_result drape_surface_set_pin_targets(drape_world* world, drape_surface_id surface, int32_t first_pin,
+                                                     int32_t count, const drape_real* xyz);
+/// Materials in physical units: sets metric (Phi) from the membrane stiffness Y (N/m, a uniaxial stretch without
+/// lateral contraction: Phi = Y / 8 in every entry, whose 12 entry gives an isotropic sheet's shear modulus Y / 2)
+/// and curvature (Psi) from the bending stiffness D (N m: Psi = D / 2); docs/materials.md derives both and lists
+/// fabrics. Both finite and >= 0, else DRAPE_ERROR_INVALID_ARGUMENT and nothing changes. (0.3)
+DRAPE_API drape_result drape_material_set_stiffness(drape_material* material, drape_real stretch_stiffness,
+                                                    drape_real bending_stiffness);
 
 #ifdef __cplusplus
 }

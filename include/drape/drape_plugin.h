@@ -141,6 +141,12 @@ typedef struct drape_api_table {
     /// drape_world_get_colliders.
     drape_result (*world_get_colliders)(const drape_world* world, drape_collider_id* ids, size_t capacity,
                                         size_t* count);
+    /// drape_surface_set_pin_targets.
+    drape_result (*surface_set_pin_targets)(drape_world* world, drape_surface_id surface, int32_t first_pin,
+                                            int32_t count, const drape_real* xyz);
+    /// drape_material_set_stiffness.
+    drape_result (*material_set_stiffness)(drape_material* material, drape_real stretch_stiffness,
+                                           drape_real bending_stiffness);
     /* Later versions append their functions here, never above. */
 } drape_api_table;
 

@@ -19,6 +19,7 @@ extern "C" {
 #define drape_scene_format_error drape_scene_format_error_f64
 #define drape_scene_result_string drape_scene_result_string_f64
 #define drape_scene_move_colliders drape_scene_move_colliders_f64
+#define drape_scene_apply_motion drape_scene_apply_motion_f64
 #endif
 
 /// Results of the scene loader; DRAPE_SCENE_OK is zero.
@@ -70,7 +71,8 @@ typedef struct drape_scene {
     int32_t time_step_column;      ///< its column
     int32_t collider_count;        ///< colliders of environment.colliders
     const void* internal_colliders; ///< the colliders, inside the workspace; do not touch
-    const void* internal_keys;     ///< their motion keyframes, inside the workspace; do not touch
+    const void* internal_keys;     ///< the motion keyframes of colliders and pins, inside the workspace; do not touch
+    int32_t moving_pin_count;      ///< pin records whose pins have "motion" keys (drape_scene_apply_motion moves them)
 } drape_scene;
 
 /// Size query: tokenises the text and gives the workspace bytes drape_scene_parse needs.
@@ -102,6 +104,11 @@ DRAPE_API drape_scene_result drape_scene_build(const drape_scene* scene, void* m
 /// "motion" to its offset at time seconds; call it before each drape_world_step with the time the
 /// step ends at, so that the colliders move along their keyframes with their velocity.
 DRAPE_API drape_scene_result drape_scene_move_colliders(const drape_scene* scene, drape_world* world, double time);
+/// Moves the scene's pins that have "motion" keys to where their motion is at time seconds (the end of the
+/// step about to be taken, (iteration + 1) time_step), through drape_surface_set_pin_targets; call it before
+/// each drape_world_step of a scene with moving_pin_count > 0. The keys stay in the workspace, not in the core.
+DRAPE_API drape_scene_result drape_scene_apply_motion(const drape_scene* scene, drape_world* world,
+                                                      drape_surface_id surface, double time, drape_scene_error* error);
 
 /// Writes "file:line:column: path: message" (or "file:line:column: message" when path is empty,
 /// "file: message" when there is no line) into out; returns the length it needed, like snprintf.

@@ -23,7 +23,9 @@
  * (a fresh world each time, its creation not timed), so a slow spell of the shared machine
  * spreads over all of them. Times are the process's CPU time (CLOCK_PROCESS_CPUTIME_ID, one
  * thread: Bullet's and drape's alike), which a busy shared machine disturbs far less than the
- * wall clock. DRAPE_BENCH_QUICK=1 (set by
+ * wall clock. Part C (tethers, `--tethers` runs it alone): the 1.5 m square at 100 x 100 and the
+ * moving cape at 60 Hz frames, drape without and with tethers against Bullet (10 iterations);
+ * see run_tethers. DRAPE_BENCH_QUICK=1 (set by
  * samples/bench/bench.mk for `make bench`) or --quick takes 3 runs instead of 5 and fewer
  * node-steps in part A. */
 #include <drape/drape.h>
@@ -87,6 +89,32 @@ double grid_strain(const std::vector<double>& xyz, const std::vector<double>& re
     return worst;
 }
 
+/* Mean and 99th percentile of |length / rest - 1| over the grid edges (as grid_strain). */
+void strain_stats(const std::vector<double>& xyz, const std::vector<double>& rest, int m, int n, double* mean,
+                  double* p99)
+{
+    std::vector<double> all;
+    auto edge = [&](int a, int b) {
+        double len = 0, len0 = 0;
+        for (int c = 0; c < 3; ++c) {
+            const double d = xyz[3 * a + c] - xyz[3 * b + c], d0 = rest[3 * a + c] - rest[3 * b + c];
+            len += d * d;
+            len0 += d0 * d0;
+        }
+        all.push_back(std::fabs(std::sqrt(len) / std::sqrt(len0) - 1));
+    };
+    for (int l = 0; l < n; ++l)
+        for (int k = 0; k < m; ++k) {
+            if (k + 1 < m) edge(k + m * l, k + 1 + m * l);
+            if (l + 1 < n) edge(k + m * l, k + m * (l + 1));
+        }
+    double sum = 0;
+    for (double v : all) sum += v;
+    *mean = all.empty() ? 0 : sum / (double)all.size();
+    std::sort(all.begin(), all.end());
+    *p99 = all.empty() ? 0 : all[(size_t)(0.99 * (double)(all.size() - 1))];
+}
+
 /* ---------------- drape ---------------- */
 
 /* A drape world with one surface, in a block of its own. */
@@ -136,6 +164,14 @@ struct DrapeCase {
         drape_surface_get_positions(world, id, x.data(), count);
         drape_surface_get_rest_positions(world, id, r.data(), count);
         return grid_strain(std::vector<double>(x.begin(), x.end()), std::vector<double>(r.begin(), r.end()), m, n);
+    }
+    void strain_stats_now(double* mean, double* p99)
+    {
+        const size_t count = 3 * (size_t)m * (size_t)n;
+        std::vector<drape_real> x(count), r(count);
+        drape_surface_get_positions(world, id, x.data(), count);
+        drape_surface_get_rest_positions(world, id, r.data(), count);
+        strain_stats(std::vector<double>(x.begin(), x.end()), std::vector<double>(r.begin(), r.end()), m, n, mean, p99);
     }
     int rejected()
     {
@@ -299,6 +335,31 @@ struct BulletCase {
             for (int c = 0; c < 3; ++c) x[3 * i + c] = (double)cloth->m_nodes[i].m_x[c];
         return grid_strain(x, rest, m, n);
     }
+    void strain_stats_now(double* mean, double* p99) const
+    {
+        std::vector<double> x(3 * (size_t)m * (size_t)n);
+        for (int i = 0; i < m * n; ++i)
+            for (int c = 0; c < 3; ++c) x[3 * i + c] = (double)cloth->m_nodes[i].m_x[c];
+        strain_stats(x, rest, m, n, mean, p99);
+    }
+    /* Fixes the whole top row (l = n - 1) instead of the two corners: the cape's shoulder. */
+    void fix_top_row()
+    {
+        for (int k = 0; k < m; ++k) cloth->setMass(k + m * (n - 1), 0);
+    }
+    /* Moves the fixed top row to rest + offset for the coming step (its velocity from the move). */
+    void move_top_row(const double offset[3], double h)
+    {
+        for (int k = 0; k < m; ++k) {
+            btSoftBody::Node& node = cloth->m_nodes[k + m * (n - 1)];
+            const btVector3 target((btScalar)(rest[3 * (k + m * (n - 1))] + offset[0]),
+                                   (btScalar)(rest[3 * (k + m * (n - 1)) + 1] + offset[1]),
+                                   (btScalar)(rest[3 * (k + m * (n - 1)) + 2] + offset[2]));
+            node.m_v = (target - node.m_x) / (btScalar)h;
+            node.m_q = node.m_x;
+            node.m_x = target;
+        }
+    }
     double link_strain() const
     {
         double worst = 0;
@@ -319,20 +380,28 @@ bool env_flag(const char* name)
 
 } // namespace
 
+static int run_tethers(int runs, double seconds, const std::string& dir);
+
 int main(int argc, char** argv)
 {
     bool quick = env_flag("DRAPE_BENCH_QUICK");
     int runs = -1;
     double seconds = 2;
     std::string dir = "samples/scenes";
+    bool tethers_only = false;
+    double tether_seconds = -1;
     for (int a = 1; a < argc; ++a) {
         if (strcmp(argv[a], "--quick") == 0) quick = true;
+        else if (strcmp(argv[a], "--tethers") == 0) tethers_only = true;
+        else if (strcmp(argv[a], "--tether-seconds") == 0 && a + 1 < argc) tether_seconds = atof(argv[++a]);
         else if (strcmp(argv[a], "--full") == 0) quick = false;
         else if (strcmp(argv[a], "--runs") == 0 && a + 1 < argc) runs = atoi(argv[++a]);
         else if (strcmp(argv[a], "--seconds") == 0 && a + 1 < argc) seconds = atof(argv[++a]);
         else if (strcmp(argv[a], "--scenes") == 0 && a + 1 < argc) dir = argv[++a];
         else {
-            fprintf(stderr, "usage: bench_bullet [--quick] [--full] [--runs N] [--seconds S] [--scenes DIR]\n"
+            fprintf(stderr, "usage: bench_bullet [--quick] [--full] [--runs N] [--seconds S] [--scenes DIR] [--tethers]\n"
+                            "                    [--tether-seconds S]\n"
+                            "  --tethers: part C only (tethers); --tether-seconds: its simulated seconds (default 1, quick 0.5)\n"
                             "  DRAPE_BENCH_QUICK=1 is the same as --quick\n");
             return 1;
         }
@@ -347,6 +416,9 @@ int main(int argc, char** argv)
            "one thread, CPU time, median of %d runs%s\n",
            drape_version() >> 16, (drape_version() >> 8) & 255u, drape_version() & 255u, drape_real_size(),
            btGetVersion(), (unsigned)sizeof(btScalar), runs, quick ? " (QUICK)" : "");
+
+    if (tether_seconds <= 0) tether_seconds = quick ? 0.5 : 1;
+    if (tethers_only) return run_tethers(runs, tether_seconds, dir);
 
     /* ---- A ---- */
     const int size = 100, nodes = size * size;
@@ -463,5 +535,143 @@ int main(int argc, char** argv)
            "simulated second is Bullet's)\n");
     if (any_blown)
         printf("* a strain of %.0f or more (or NaN): that cloth flew apart (diverged) during the run\n", kBlownStrain);
+    /* Part C is long (explicit drape at 60 Hz frames): one run in quick mode. */
+    return run_tethers(quick ? 1 : runs, tether_seconds, dir);
+}
+
+/* The cape's shoulder: samples/scenes/cape_walk.json's motion keys (0.5 m/s forward, bob, sway). */
+static void shoulder_offset(double t, double out[3])
+{
+    static const double time[7] = {0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0};
+    static const double key[7][3] = {{0, 0, 0},    {0.03, 0.02, 0.15}, {0, 0, 0.5},   {-0.03, 0.02, 0.75},
+                                     {0, 0, 1.0}, {0.03, 0.02, 1.25}, {0, 0, 1.5}};
+    if (t >= time[6]) {
+        for (int a = 0; a < 3; ++a) out[a] = key[6][a];
+        return;
+    }
+    int i = 0;
+    while (time[i + 1] <= t) ++i;
+    const double f = (t - time[i]) / (time[i + 1] - time[i]);
+    for (int a = 0; a < 3; ++a) out[a] = key[i][a] + f * (key[i + 1][a] - key[i][a]);
+}
+
+/* C. Tethers ([tethers], DESIGN.md section 8): cost per simulated second against strain, at 60 Hz
+ * frames. The 1.5 m square at 100 x 100 (density 0.2, metric 1000 = Y 8000 N/m, the default
+ * curvature 0.5) hung from its two top corners, and the 48 x 48 cape of samples/scenes/cape_walk.json
+ * (1 x 1.2 m, Y 2000 N/m, its top row carried by the shoulder), each with drape "euler" at
+ * substeps "auto" without and with tethers, and Bullet btSoftBody with 10 iterations, same scene,
+ * same run. Strain: mean and 99th percentile of |length / rest - 1| over the grid edges at the
+ * end of the run. */
+static int run_tethers(int runs, double seconds, const std::string& dir)
+{
+    Scene cape;
+    if (!cape.load(dir + "/cape_walk.json")) {
+        fprintf(stderr, "bench_bullet: cannot load %s/cape_walk.json\n", dir.c_str());
+        return 1;
+    }
+    const long frames = std::lround(seconds * kBulletHz);
+    const drape_real dt = (drape_real)(1 / kBulletHz);
+    struct Row {
+        std::vector<double> cost;
+        double mean = 0, p99 = 0;
+        int substeps = 0, failed = 0;
+    };
+    Row rows[2][3]; /* [square, cape][drape, drape tethers, Bullet 10] */
+    for (int r = 0; r < runs; ++r) {
+        for (int scene = 0; scene < 2; ++scene) {
+            for (int tethers = 0; tethers <= 1; ++tethers) {
+                DrapeCase c;
+                Row& row = rows[scene][tethers];
+                bool made;
+                drape_world_def wdef = drape_default_world_def();
+                drape_surface_def def = drape_default_surface_def();
+                if (scene == 0) {
+                    wdef.surface_capacity = 1;
+                    wdef.node_capacity = 100 * 100;
+                    wdef.constraint_capacity = 2;
+                    def.resolution[0] = def.resolution[1] = 100;
+                    def.size[0] = def.size[1] = 1.5f;
+                    def.origin[0] = -0.75f;
+                    for (int a = 0; a < 3; ++a) def.material.metric[a] = 1000;
+                } else {
+                    wdef = cape.scene.world_def;
+                    def = cape.scene.surface_def;
+                }
+                def.substeps = DRAPE_SUBSTEPS_AUTO;
+                def.max_substeps = 100000;
+                def.sleep_speed = 0;
+                def.tethers = tethers;
+                made = c.create(wdef, def);
+                if (made && scene == 0) made = c.pin(0, 99) && c.pin(99, 99);
+                if (made && scene == 1)
+                    for (int k = 0; made && k < c.m; ++k) made = c.pin(k, c.n - 1); /* the scene's pins, moved below */
+                if (!made) {
+                    fprintf(stderr, "bench_bullet: cannot build drape's %s\n", scene == 0 ? "square" : "cape");
+                    return 1;
+                }
+                std::vector<drape_real> rest(3 * (size_t)c.m * (size_t)c.n), targets(3 * (size_t)c.m);
+                drape_surface_get_rest_positions(c.world, c.id, rest.data(), rest.size());
+                double cost = 0;
+                for (long f = 1; f <= frames && row.failed == 0; ++f) {
+                    if (scene == 1) {
+                        double offset[3];
+                        shoulder_offset((double)f / kBulletHz, offset);
+                        for (int k = 0; k < c.m; ++k)
+                            for (int a = 0; a < 3; ++a)
+                                targets[3 * k + a] = (drape_real)((double)rest[3 * (k + c.m * (c.n - 1)) + a] + offset[a]);
+                    }
+                    const double start = now_seconds();
+                    if (scene == 1) drape_surface_set_pin_targets(c.world, c.id, 0, c.m, targets.data());
+                    if (drape_world_step(c.world, dt) != DRAPE_OK) row.failed = 1;
+                    cost += now_seconds() - start;
+                    drape_surface_info info;
+                    drape_surface_get_info(c.world, c.id, &info);
+                    row.substeps = std::max(row.substeps, (int)info.last_substeps);
+                }
+                row.cost.push_back(cost / seconds);
+                c.strain_stats_now(&row.mean, &row.p99);
+            }
+            BulletCase b;
+            Row& row = rows[scene][2];
+            const int m = scene == 0 ? 100 : 48, n = m;
+            const double w = scene == 0 ? 1.5 : 1.0, h = scene == 0 ? 1.5 : 1.2;
+            if (!b.create(m, n, w, h, 0.2 * w * h, 10)) {
+                fprintf(stderr, "bench_bullet: cannot build the Bullet patch\n");
+                return 1;
+            }
+            if (scene == 1) b.fix_top_row();
+            double cost = 0;
+            for (long f = 1; f <= frames; ++f) {
+                const double start = now_seconds();
+                if (scene == 1) {
+                    double offset[3];
+                    shoulder_offset((double)f / kBulletHz, offset);
+                    b.move_top_row(offset, 1 / kBulletHz);
+                }
+                b.world->stepSimulation((btScalar)(1 / kBulletHz), 1, (btScalar)(1 / kBulletHz));
+                cost += now_seconds() - start;
+            }
+            row.cost.push_back(cost / seconds);
+            b.strain_stats_now(&row.mean, &row.p99);
+        }
+    }
+    printf("\nC. tethers at 60 Hz frames, %.3g simulated s, CPU ms per simulated second (median of %d) and edge strain "
+           "|length/rest - 1| at the end\n",
+           seconds, runs);
+    printf("%-34s %-28s %10s %9s %9s %9s %10s\n", "scene", "configuration", "ms/sim s", "mean %", "p99 %",
+           "substeps", "vs B-10");
+    static const char* const scenes[2] = {"square 1.5 m 100x100 metric 1000", "cape 48x48 moving shoulder"};
+    static const char* const configs[3] = {"drape euler auto", "drape euler auto + tethers",
+                                           "Bullet btSoftBody 10 it"};
+    for (int scene = 0; scene < 2; ++scene) {
+        const double bullet = median(rows[scene][2].cost);
+        for (int v = 0; v < 3; ++v) {
+            const Row& row = rows[scene][v];
+            char substeps[16] = "";
+            if (v < 2) snprintf(substeps, sizeof substeps, "<= %d", row.substeps);
+            printf("%-34s %-28s %10.1f %9.3f %9.3f %9s %10.2f%s\n", scenes[scene], configs[v], 1e3 * median(row.cost),
+                   100 * row.mean, 100 * row.p99, substeps, median(row.cost) / bullet, row.failed ? "  (a step failed)" : "");
+        }
+    }
     return 0;
 }

@@ -192,6 +192,8 @@ typedef struct run {
     drape_real* xyz;
     FILE* energy;
     int64_t frame;
+    int32_t min_substeps; /* substeps of the steps taken, smallest and largest (0 before any step) */
+    int32_t max_substeps;
 } run;
 
 static int io_error(const char* path, const char* what) {
@@ -204,12 +206,26 @@ static int simulation_error(const run* r, const char* what, drape_result result)
     return EXIT_SIMULATION;
 }
 
-/* A step failed: point at simulation.time_step, the usual culprit of an explicit blow-up. */
+/* A step failed: point at simulation.time_step, the usual culprit of an explicit blow-up, and say
+ * what the step would have needed. */
 static int step_error(const run* r, int64_t iteration, drape_result result) {
-    fprintf(stderr, "%s:%ld:%ld: simulation.time_step: simulation failed at iteration %lld: %s%s\n", r->o->scene,
+    char needed[192] = "";
+    drape_surface_info info;
+    if (result == DRAPE_ERROR_UNSTABLE && drape_surface_get_info(r->world, r->surface, &info) == DRAPE_OK) {
+        if (info.needed_substeps > 0) {
+            snprintf(needed, sizeof needed, "; the step took %ld substeps, and the stability estimate asks for %ld "
+                     "(raise max_substeps or shorten the time step)", (long)info.last_substeps,
+                     (long)info.needed_substeps);
+        } else {
+            snprintf(needed, sizeof needed, "; the step took %ld substeps, and the stability estimate is not finite",
+                     (long)info.last_substeps);
+        }
+    }
+    fprintf(stderr, "%s:%ld:%ld: simulation.time_step: simulation failed at iteration %lld: %s%s%s\n", r->o->scene,
             (long)r->scene->time_step_line, (long)r->scene->time_step_column, (long long)iteration,
             drape_result_string(result),
-            result == DRAPE_ERROR_UNSTABLE ? " (the time step is too large for the material and grid spacing)" : "");
+            result == DRAPE_ERROR_UNSTABLE ? " (the time step is too large for the material and grid spacing)" : "",
+            needed);
     return EXIT_SIMULATION;
 }
 
@@ -383,10 +399,19 @@ static int simulate(run* r, double* seconds) {
     for (i = 1; i <= iterations && code == EXIT_DONE; i++) {
         double start = now_seconds();
         drape_result result = DRAPE_OK;
+        drape_surface_info info;
         /* Colliders with a "motion" take the pose of the time this step ends at. */
         if (r->scene->collider_count > 0 &&
             drape_scene_move_colliders(r->scene, r->world, (double)i * (double)r->scene->time_step) != DRAPE_SCENE_OK) {
             result = DRAPE_ERROR_INVALID_ARGUMENT;
+        }
+        if (result == DRAPE_OK && r->scene->moving_pin_count > 0) {
+            /* The pins' "motion" where it is at the end of this step. */
+            drape_scene_error error;
+            if (drape_scene_apply_motion(r->scene, r->world, r->surface, (double)i * (double)r->scene->time_step,
+                                         &error) != DRAPE_SCENE_OK) {
+                result = (drape_result)error.core_result;
+            }
         }
         if (result == DRAPE_OK) {
             result = drape_world_step(r->world, r->scene->time_step);
@@ -395,6 +420,14 @@ static int simulate(run* r, double* seconds) {
         if (result != DRAPE_OK) {
             code = step_error(r, i, result);
             break;
+        }
+        if (drape_surface_get_info(r->world, r->surface, &info) == DRAPE_OK && info.asleep == 0) {
+            if (r->min_substeps == 0 || info.last_substeps < r->min_substeps) {
+                r->min_substeps = info.last_substeps;
+            }
+            if (info.last_substeps > r->max_substeps) {
+                r->max_substeps = info.last_substeps;
+            }
         }
         if (i % r->scene->frame_every == 0) {
             code = write_frame(r, i);
@@ -483,9 +516,10 @@ static int run_scene(const options* o) {
                 (unsigned long)block_bytes);
         return EXIT_SIMULATION;
     }
+    /* The workspace outlives the build: the pins' motion keys stay there. */
     sr = drape_scene_build(&scene, block, block_bytes, &r.world, &r.surface, &error);
-    free(workspace);
     if (sr != DRAPE_SCENE_OK) {
+        free(workspace);
         free(block);
         if (sr == DRAPE_SCENE_ERROR_OUT_OF_MEMORY && needed > o->memory_limit) {
             snprintf(error.message + strlen(error.message), sizeof error.message - strlen(error.message),
@@ -539,10 +573,19 @@ static int run_scene(const options* o) {
     }
     iterations = o->iterations >= 0 ? o->iterations : scene.iterations;
     if (code == EXIT_DONE) {
-        printf("vertices=%ld iterations=%lld T=%.3f s t=%.3g s/iteration\n", (long)info.node_count,
+        /* DESIGN.md section 8: the substeps and the solver's figures, when they exist, after the fields of section 5. */
+        printf("vertices=%ld iterations=%lld T=%.3f s t=%.3g s/iteration", (long)info.node_count,
                (long long)iterations, seconds, iterations > 0 ? seconds / (double)iterations : 0.0);
+        if (r.max_substeps > 0) {
+            printf(" substeps=%ld..%ld", (long)r.min_substeps, (long)r.max_substeps);
+        }
+        if (drape_surface_get_info(r.world, r.surface, &info) == DRAPE_OK && info.solver_iterations_total > 0) {
+            printf(" solver_iterations=%lld", (long long)info.solver_iterations_total);
+        }
+        printf("\n");
     }
     drape_world_destroy(r.world);
+    free(workspace);
     free(r.xyz);
     free(block);
     return code;

@@ -1047,6 +1047,7 @@ static void run_program(const uint8_t* data, size_t size)
                 if (def.substeps > 16) def.substeps = 16;
                 def.max_speed = take_real(&in);
                 def.sleep_speed = take_real(&in);
+                def.tethers = take_int(&in, 1);
             }
             effect_plan plan = {EFFECT_NONE, 0, NULL, NULL, 0, 0};
             if (fields & 128) {
@@ -1076,6 +1077,18 @@ static void run_program(const uint8_t* data, size_t size)
             pin.has_target = take_int(&in, 1);
             take_vec3(&in, pin.target);
             null_argument = take_byte(&in) % 32 == 0;
+            if (take_byte(&in) % 4 == 0) {
+                /* Move pins instead (drape_surface_set_pin_targets): a hostile range or count is refused
+                 * before anything is read; a plausible count is kept within the fuzzer's buffer. */
+                drape_real xyz[12];
+                const int32_t first = take_int(&in, 8);
+                int32_t count = take_int(&in, 4);
+                if (count > 4 && count < 1000000) count = 4;
+                for (int a = 0; a < 12; ++a) xyz[a] = take_real(&in);
+                r = drape_surface_set_pin_targets(world, h, first, count, null_argument ? NULL : xyz);
+                if (r == DRAPE_OK && (first < 0 || count < 0)) violated("set_pin_targets took a negative range", call);
+                break;
+            }
             r = drape_surface_add_pin(world, h, null_argument ? NULL : &pin);
             break;
         }
