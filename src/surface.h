@@ -134,17 +134,13 @@ typedef struct surface {
 /// Local coordinates. Every position the arrays hold (x y z, the rest positions r, pin targets,
 /// and whatever else the core keeps of a surface in space) is relative to s->origin, kept in
 /// double; the API's world coordinates are origin + local. Convert each world-space input once,
-/// where it enters (a pin target, a collider's pose), and each output where it leaves.
+/// where it enters (a pin target, a collider's pose), and each output where it leaves (world =
+/// origin + local, added in double and rounded once: src/surface.c).
 static inline void surface_to_local(const surface* s, const drape_real world[3], drape_real local[3])
 {
     for (int a = 0; a < 3; ++a) local[a] = (drape_real)((double)world[a] - s->origin[a]);
 }
 
-/// World coordinates of a local position (computed in double, rounded once).
-static inline void surface_to_world(const surface* s, const drape_real local[3], drape_real world[3])
-{
-    for (int a = 0; a < 3; ++a) world[a] = (drape_real)((double)local[a] + s->origin[a]);
-}
 
 /// Rows of one band of work. Fixed, so that the result never depends on the thread count.
 #define SURFACE_BAND_ROWS 16

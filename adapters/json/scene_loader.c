@@ -1576,8 +1576,8 @@ drape_scene_result drape_scene_build(const drape_scene* scene, void* memory, siz
         return build_failure(scene, error, DRAPE_SCENE_ERROR_CORE, r, "simulation", message);
     }
     for (i = 0; i < scene->collider_count && r == DRAPE_OK; i++) {
-        drape_collider_id collider;
-        r = drape_collider_create(world, &((const scene_collider*)scene->internal_colliders)[i].def, &collider);
+        drape_collider_id collider_id;
+        r = drape_collider_create(world, &((const scene_collider*)scene->internal_colliders)[i].def, &collider_id);
     }
     if (r == DRAPE_OK) {
         r = drape_scene_move_colliders(scene, world, 0.0) == DRAPE_SCENE_OK ? DRAPE_OK : DRAPE_ERROR_INVALID_ARGUMENT;
