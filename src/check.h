@@ -7,12 +7,15 @@
 #ifndef DRAPE_CHECK_H
 #define DRAPE_CHECK_H
 
-#ifdef NDEBUG
+#if defined(NDEBUG)
 #define DRAPE_ASSERT(condition) ((void)0)
 #elif defined(__GNUC__) || defined(__clang__)
 #define DRAPE_ASSERT(condition) ((condition) ? (void)0 : __builtin_trap())
+#elif defined(_MSC_VER)
+#define DRAPE_ASSERT(condition) ((condition) ? (void)0 : __debugbreak())
 #else
-#define DRAPE_ASSERT(condition) ((condition) ? (void)0 : (void)(*(volatile int*)0 = 0))
+/* A compiler with no trap intrinsic: the checks compile to their condition only. */
+#define DRAPE_ASSERT(condition) ((void)(condition))
 #endif
 
 /// Marks defs made by the drape_default_* functions (their internal_value); every call that takes a

@@ -453,8 +453,10 @@ static drape_scene_result read_tensor(loader* L, int32_t index, int32_t sign, dr
     }
     {
         drape_scene_result result = read_real(L, index, sign, &out[0]);
-        out[1] = out[0];
-        out[2] = out[0];
+        if (result == DRAPE_SCENE_OK) {
+            out[1] = out[0];
+            out[2] = out[0];
+        }
         return result;
     }
 }
@@ -506,7 +508,7 @@ static drape_scene_result refuse_twin(loader* L, int32_t index, int32_t twin, co
  * D / 2 entry by entry (docs/materials.md derives both from the energy). */
 static drape_scene_result read_stiffness(loader* L, int32_t index, int32_t twin, const char* key, const char* twin_key,
                                          double factor, drape_real out[3]) {
-    drape_real stiffness[3];
+    drape_real stiffness[3] = {0, 0, 0};
     int32_t a;
     drape_scene_result result = refuse_twin(L, index, twin, key, twin_key);
     if (result == DRAPE_SCENE_OK) {
@@ -713,7 +715,7 @@ static drape_scene_result read_keyframes(loader* L, int32_t index, motion_key* k
             return result;
         }
         {
-            drape_real offset[3];
+            drape_real offset[3] = {0, 0, 0};
             int32_t a;
             WITH_KEY(L, status, "offset", v[1],
                      read_bounded(L, v[1], 3, DRAPE_MAX_COORDINATE, "m, DRAPE_MAX_COORDINATE", offset));
