@@ -3,12 +3,12 @@
 
 #include <math.h>
 
-/* Largest |value| of an array. */
-static double largest_of(const drape_real* values, int32_t count, double largest)
+double drape_local_frame_largest(const drape_real* values, int32_t count, double largest)
 {
     for (int32_t i = 0; i < count; ++i) {
         const double v = fabs((double)values[i]);
-        largest = v > largest ? v : largest;
+        largest = v > largest || v != v ? v : largest;
+        if (largest != largest) return HUGE_VAL;
     }
     return largest;
 }
@@ -26,10 +26,10 @@ void drape_local_frame_follow(drape_world* world, surface* s)
     if (fabs(probe[0]) <= reach && fabs(probe[1]) <= reach && fabs(probe[2]) <= reach) return;
     const drape_real* const arrays[6] = {s->x, s->y, s->z, s->rx, s->ry, s->rz};
     double largest = 0;
-    for (int a = 0; a < 6; ++a) largest = largest_of(arrays[a], s->count, largest);
+    for (int a = 0; a < 6; ++a) largest = drape_local_frame_largest(arrays[a], s->count, largest);
     for (const constraint_record* c = drape_constraints_first(&world->constraints, &s->pins); c;
          c = drape_constraints_next(&world->constraints, c))
-        if (c->has_target) largest = largest_of(c->value, 3, largest);
+        if (c->has_target) largest = drape_local_frame_largest(c->value, 3, largest);
     if (!(largest < DRAPE_MAX_COORDINATE * 4)) return; /* not finite: the guard deals with it */
     /* The shift is a multiple of quantum, the spacing of floats at the largest magnitude: a whole
      * number of every value's ulps, and itself exact in drape_real. */

@@ -6,6 +6,9 @@
 
 #include "world.h"
 
+/// The larger of largest and every |value| of the array; HUGE_VAL where one is NaN or infinite.
+double drape_local_frame_largest(const drape_real* values, int32_t count, double largest);
+
 /// After an accepted step: if the surface has travelled far from its origin (node C1 more than a
 /// few surface sizes away), moves the origin to it and every local position (state, rest shape,
 /// pin targets) by the same shift, a multiple of the coarsest float spacing among them, so that the

@@ -4,6 +4,7 @@
 #include "surface.h"
 
 #include "constraints.h"
+#include "local_frame.h"
 #include "model.h"
 #include "stability.h"
 #include "world.h"
@@ -396,17 +397,6 @@ static void rotate(const drape_real* rotation, drape_real* x, drape_real* y, dra
     *z = rotation[6] * a + rotation[7] * b + rotation[8] * c;
 }
 
-/* The largest |coordinate| of the three arrays (NaN or infinity give infinity). */
-static double largest_magnitude(const surface* s, const drape_real* x, const drape_real* y, const drape_real* z)
-{
-    double largest = 0;
-    for (int32_t i = 0; i < s->count; ++i) {
-        const double values[3] = {fabs((double)x[i]), fabs((double)y[i]), fabs((double)z[i])};
-        for (int a = 0; a < 3; ++a) largest = values[a] > largest || values[a] != values[a] ? values[a] : largest;
-    }
-    return largest != largest ? HUGE_VAL : largest;
-}
-
 drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface_id, const drape_real rotation[9],
                                     const drape_real translation[3], int32_t keep_velocity)
 {
@@ -435,9 +425,9 @@ drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface
     for (int a = 0; a < 3; ++a)
         origin[a] = (double)rotation[3 * a] * s->origin[0] + (double)rotation[3 * a + 1] * s->origin[1] +
                     (double)rotation[3 * a + 2] * s->origin[2] + (double)translation[a];
-    double reach = largest_magnitude(s, s->x, s->y, s->z);
-    const double rest_reach = largest_magnitude(s, s->rx, s->ry, s->rz);
-    reach = rest_reach > reach ? rest_reach : reach;
+    const drape_real* const positions[6] = {s->x, s->y, s->z, s->rx, s->ry, s->rz};
+    double reach = 0;
+    for (int a = 0; a < 6; ++a) reach = drape_local_frame_largest(positions[a], s->count, reach);
     for (const constraint_record* pin = drape_constraints_first(&world->constraints, &s->pins); pin;
          pin = drape_constraints_next(&world->constraints, pin))
         for (int a = 0; a < 3; ++a) {
