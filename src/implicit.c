@@ -1078,6 +1078,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
     s->newton_last_iterations = newton;
     s->newton_last_residual = (drape_real)(reference > 0 ? decrement / reference : 0);
     s->solver_last_iterations = cg_total;
+    s->solver_iterations_total += cg_total;
     s->solver_last_residual = (drape_real)cg_relative;
     if (!converged) {
         s->unconverged_steps += 1;

@@ -410,7 +410,7 @@ typedef struct drape_surface_info {
     int32_t unconverged_steps;  ///< substeps whose solver stopped short of its tolerance, since creation (logged)
     int32_t needed_substeps; ///< after a step that failed (DRAPE_ERROR_UNSTABLE): the substeps the stability estimate
                              ///< asked for at its dt (-1 if it had none), else 0. (0.3)
-    int64_t solver_iterations_total; ///< semi-implicit: CG iterations summed over every step. (0.3)
+    int64_t solver_iterations_total; ///< semi-implicit and implicit: CG iterations summed over every step. (0.3)
     int32_t tethered_nodes;  ///< nodes under a tether (tethers on and a pin active), from the last recomputation. (0.3)
 } drape_surface_info;
 

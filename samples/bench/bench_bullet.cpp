@@ -31,6 +31,8 @@
 #include <drape/drape.h>
 #include <drape/drape_scene.h>
 
+#include "cape_walk.h"
+
 #include <btBulletDynamicsCommon.h>
 #include <BulletSoftBody/btSoftBody.h>
 #include <BulletSoftBody/btSoftBodyHelpers.h>
@@ -539,22 +541,6 @@ int main(int argc, char** argv)
     return run_tethers(quick ? 1 : runs, tether_seconds, dir);
 }
 
-/* The cape's shoulder: samples/scenes/cape_walk.json's motion keys (0.5 m/s forward, bob, sway). */
-static void shoulder_offset(double t, double out[3])
-{
-    static const double time[7] = {0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0};
-    static const double key[7][3] = {{0, 0, 0},    {0.03, 0.02, 0.15}, {0, 0, 0.5},   {-0.03, 0.02, 0.75},
-                                     {0, 0, 1.0}, {0.03, 0.02, 1.25}, {0, 0, 1.5}};
-    if (t >= time[6]) {
-        for (int a = 0; a < 3; ++a) out[a] = key[6][a];
-        return;
-    }
-    int i = 0;
-    while (time[i + 1] <= t) ++i;
-    const double f = (t - time[i]) / (time[i + 1] - time[i]);
-    for (int a = 0; a < 3; ++a) out[a] = key[i][a] + f * (key[i + 1][a] - key[i][a]);
-}
-
 /* C. Tethers ([tethers], DESIGN.md section 8): cost per simulated second against strain, at 60 Hz
  * frames. The 1.5 m square at 100 x 100 (density 0.2, metric 1000 = Y 8000 N/m, the default
  * curvature 0.5) hung from its two top corners, and the 48 x 48 cape of samples/scenes/cape_walk.json
@@ -615,7 +601,7 @@ static int run_tethers(int runs, double seconds, const std::string& dir)
                 for (long f = 1; f <= frames && row.failed == 0; ++f) {
                     if (scene == 1) {
                         double offset[3];
-                        shoulder_offset((double)f / kBulletHz, offset);
+                        cape_walk_offset((double)f / kBulletHz, offset);
                         for (int k = 0; k < c.m; ++k)
                             for (int a = 0; a < 3; ++a)
                                 targets[3 * k + a] = (drape_real)((double)rest[3 * (k + c.m * (c.n - 1)) + a] + offset[a]);
@@ -645,7 +631,7 @@ static int run_tethers(int runs, double seconds, const std::string& dir)
                 const double start = now_seconds();
                 if (scene == 1) {
                     double offset[3];
-                    shoulder_offset((double)f / kBulletHz, offset);
+                    cape_walk_offset((double)f / kBulletHz, offset);
                     b.move_top_row(offset, 1 / kBulletHz);
                 }
                 b.world->stepSimulation((btScalar)(1 / kBulletHz), 1, (btScalar)(1 / kBulletHz));

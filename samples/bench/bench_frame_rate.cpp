@@ -17,6 +17,8 @@
  * with "auto" substeps, the explicit stability limit), over the same samples, in mm. */
 #include <drape/drape.h>
 
+#include "cape_walk.h"
+
 #ifdef DRAPE_HAVE_BULLET
 #include <BulletSoftBody/btSoftBody.h>
 #include <BulletSoftBody/btSoftBodyHelpers.h>
@@ -59,13 +61,6 @@ struct Scene {
     bool cape; ///< hangs from its top row (vertical); else the square released horizontal from two corners
 };
 
-/* The hook for the moving shoulder: the offset of the cape's top row at time t (static today). */
-void cape_shoulder_offset(double t, double offset[3])
-{
-    (void)t;
-    offset[0] = offset[1] = offset[2] = 0;
-}
-
 struct Samples {
     std::vector<double> strains;  ///< every edge at every sample
     std::vector<double> track;    ///< x y z of the free edge's middle node at every sample
@@ -101,7 +96,16 @@ struct DrapeConfig {
     const char* name;
     int32_t integrator;
     int32_t substeps; ///< or DRAPE_SUBSTEPS_AUTO
+    bool tethers;
+    float newton_tolerance; ///< implicit: 0 keeps the default (1e-2)
 };
+
+/* Implicit's settings from the command line, for every implicit row (0: the row's own). */
+struct ImplicitOverride {
+    double newton_tolerance = 0, solver_tolerance = 0;
+    int newton_iterations = 0, solver_iterations = 0;
+};
+ImplicitOverride g_implicit;
 
 double run_drape(const Scene& sc, const DrapeConfig& cfg, double seconds, Samples* out)
 {
@@ -138,7 +142,15 @@ double run_drape(const Scene& sc, const DrapeConfig& cfg, double seconds, Sample
     def.max_substeps = 100000;
     def.sleep_speed = 0;
     /* Inexact Newton: CG to 5 % a Newton step (docs/implicit.md). */
-    if (cfg.integrator == DRAPE_INTEGRATOR_IMPLICIT) def.solver_tolerance = 0.05f;
+    if (cfg.integrator == DRAPE_INTEGRATOR_IMPLICIT) {
+        def.solver_tolerance = 0.05f;
+        if (cfg.newton_tolerance > 0) def.newton_tolerance = cfg.newton_tolerance;
+        if (g_implicit.newton_tolerance > 0) def.newton_tolerance = (drape_real)g_implicit.newton_tolerance;
+        if (g_implicit.solver_tolerance > 0) def.solver_tolerance = (drape_real)g_implicit.solver_tolerance;
+        if (g_implicit.newton_iterations > 0) def.newton_iterations = g_implicit.newton_iterations;
+        if (g_implicit.solver_iterations > 0) def.solver_iterations = g_implicit.solver_iterations;
+    }
+    def.tethers = cfg.tethers ? 1 : 0;
     drape_surface_id id;
     drape_surface_create(world, &def, &id);
     drape_pin_def pin = drape_default_pin_def();
@@ -161,14 +173,17 @@ double run_drape(const Scene& sc, const DrapeConfig& cfg, double seconds, Sample
     drape_surface_get_energy(world, id, &e0);
     const long steps = (long)std::lround(seconds * kHz);
     double busy = 0;
+    std::vector<drape_real> targets(3 * (size_t)sc.m);
     for (long step = 1; step <= steps; ++step) {
         if (sc.cape) {
-            /* The moving shoulder's hook: with moving pins, set the top row's targets here. */
+            /* The walking shoulder carries the top row (samples/scenes/cape_walk.json's keys). */
             double offset[3];
-            cape_shoulder_offset((double)step / kHz, offset);
-            (void)offset;
+            cape_walk_offset((double)step / kHz, offset);
+            for (int k = 0; k < sc.m; ++k)
+                for (int c = 0; c < 3; ++c) targets[3 * (size_t)k + c] = (drape_real)(rest[3 * (size_t)k + c] + offset[c]);
         }
         const double start = now_seconds();
+        if (sc.cape) drape_surface_set_pin_targets(world, id, 0, sc.m, targets.data());
         const drape_result result = drape_world_step(world, (drape_real)(1 / kHz));
         busy += now_seconds() - start;
         if (result != DRAPE_OK) {
@@ -235,6 +250,20 @@ double run_bullet(const Scene& sc, int piterations, double seconds, Samples* out
     double busy = 0;
     for (long step = 1; step <= steps; ++step) {
         const double start = now_seconds();
+        if (sc.cape) {
+            /* The top row's nodes have no mass: Bullet moves them where they are put, at the
+             * velocity that gets them there over the step. */
+            double offset[3];
+            cape_walk_offset((double)step / kHz, offset);
+            for (int k = 0; k < sc.m; ++k) {
+                btSoftBody::Node& node = cloth->m_nodes[k];
+                const btVector3 target((btScalar)(rest[3 * k] + offset[0]), (btScalar)(rest[3 * k + 1] + offset[1]),
+                                       (btScalar)(rest[3 * k + 2] + offset[2]));
+                node.m_v = (target - node.m_x) / h;
+                node.m_q = node.m_x;
+                node.m_x = target;
+            }
+        }
         world->stepSimulation(h, 1, h);
         busy += now_seconds() - start;
         if (step % 6 == 0) {
@@ -296,6 +325,7 @@ int main(int argc, char** argv)
     double seconds = 2;
     const char* svg = nullptr;
     const char* only = nullptr;
+    const char* only_config = nullptr;
     bool quick = getenv("DRAPE_BENCH_QUICK") && strcmp(getenv("DRAPE_BENCH_QUICK"), "0") != 0;
     for (int a = 1; a < argc; ++a) {
         if (strcmp(argv[a], "--quick") == 0) quick = true;
@@ -303,6 +333,15 @@ int main(int argc, char** argv)
         else if (strcmp(argv[a], "--seconds") == 0 && a + 1 < argc) seconds = atof(argv[++a]);
         else if (strcmp(argv[a], "--svg") == 0 && a + 1 < argc) svg = argv[++a];
         else if (strcmp(argv[a], "--only") == 0 && a + 1 < argc) only = argv[++a];
+        else if (strcmp(argv[a], "--newton-tolerance") == 0 && a + 1 < argc) g_implicit.newton_tolerance = atof(argv[++a]);
+        else if (strcmp(argv[a], "--solver-tolerance") == 0 && a + 1 < argc) g_implicit.solver_tolerance = atof(argv[++a]);
+        else if (strcmp(argv[a], "--newton-iterations") == 0 && a + 1 < argc) g_implicit.newton_iterations = atoi(argv[++a]);
+        else if (strcmp(argv[a], "--solver-iterations") == 0 && a + 1 < argc) g_implicit.solver_iterations = atoi(argv[++a]);
+        else if (strcmp(argv[a], "--configs") == 0 && a + 1 < argc) only_config = argv[++a];
+        else {
+            fprintf(stderr, "bench_frame_rate: unknown argument %s\n", argv[a]);
+            return 2;
+        }
     }
     if (quick) {
         runs = 1;
@@ -312,10 +351,13 @@ int main(int argc, char** argv)
                             {"square 64x64", 64, 64, 1.5, 1.5, false},
                             {"square 100x100", 100, 100, 1.5, 1.5, false},
                             {"cape 48x48", 48, 48, 1.0, 1.2, true}};
-    const DrapeConfig configs[] = {{"drape euler, auto substeps (reference)", DRAPE_INTEGRATOR_EULER, DRAPE_SUBSTEPS_AUTO},
-                                   {"drape implicit, 1 step a frame", DRAPE_INTEGRATOR_IMPLICIT, 1},
-                                   {"drape implicit, 2 substeps", DRAPE_INTEGRATOR_IMPLICIT, 2},
-                                   {"drape semi-implicit, 1 step a frame", DRAPE_INTEGRATOR_SEMI_IMPLICIT, 1}};
+    const DrapeConfig configs[] = {
+        {"drape euler, auto substeps (reference)", DRAPE_INTEGRATOR_EULER, DRAPE_SUBSTEPS_AUTO, false, 0},
+        {"drape implicit, 1 step a frame", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0},
+        {"drape implicit, 2 substeps", DRAPE_INTEGRATOR_IMPLICIT, 2, false, 0},
+        {"drape implicit, tethers", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0},
+        {"drape implicit, tethers, newton 0.1", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0.1f},
+        {"drape semi-implicit, 1 step a frame", DRAPE_INTEGRATOR_SEMI_IMPLICIT, 1, false, 0}};
     std::vector<Row> rows;
     printf("frame-rate study: %g simulated s at 60 Hz, CPU times median of %d runs\n", seconds, runs);
     printf("%-16s %-42s %10s %9s %9s %9s %9s\n", "scene", "configuration", "ms/sim s", "mean %", "p99 %", "drift", "path mm");
@@ -324,6 +366,8 @@ int main(int argc, char** argv)
         Samples reference;
         std::vector<double> ref_times;
         for (const DrapeConfig& cfg : configs) {
+            /* The reference always runs: the path error is measured against it. */
+            if (only_config && cfg.integrator != DRAPE_INTEGRATOR_EULER && !strstr(cfg.name, only_config)) continue;
             std::vector<double> times;
             Samples kept;
             /* The reference is run once (it is the slow one); the others runs times. */

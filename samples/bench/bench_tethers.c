@@ -15,6 +15,7 @@
 #include <drape/drape.h>
 
 #include "bench_timing.h"
+#include "cape_walk.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -34,22 +35,6 @@ static int compare_doubles(const void* a, const void* b)
 {
     const double x = *(const double*)a, y = *(const double*)b;
     return x < y ? -1 : (x > y ? 1 : 0);
-}
-
-/* The shoulder of samples/scenes/cape_walk.json: offsets at time t. */
-static void shoulder_offset(double t, double out[3])
-{
-    static const double time[7] = {0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0};
-    static const double key[7][3] = {{0, 0, 0}, {0.03, 0.02, 0.15}, {0, 0, 0.5}, {-0.03, 0.02, 0.75},
-                                     {0, 0, 1.0}, {0.03, 0.02, 1.25}, {0, 0, 1.5}};
-    int i = 0;
-    if (t >= time[6]) {
-        memcpy(out, key[6], sizeof key[6]);
-        return;
-    }
-    while (time[i + 1] <= t) ++i;
-    const double f = (t - time[i]) / (time[i + 1] - time[i]);
-    for (int a = 0; a < 3; ++a) out[a] = key[i][a] + f * (key[i + 1][a] - key[i][a]);
 }
 
 static void strain_stats(const drape_real* x, const drape_real* r, int32_t m, int32_t n, double* mean, double* p99)
@@ -136,7 +121,7 @@ static void run_case(int scene, int32_t size, int tethers, double seconds, int r
     for (long f = 1; f <= frames && !out->failed; ++f) {
         if (scene == 1) {
             double offset[3];
-            shoulder_offset((double)f / 60, offset);
+            cape_walk_offset((double)f / 60, offset);
             for (int32_t k = 0; k < m; ++k)
                 for (int a = 0; a < 3; ++a) targets[3 * k + a] = (drape_real)((double)rest[3 * (k + m * (n - 1)) + a] + offset[a]);
         }
