@@ -55,6 +55,14 @@
 #define LS_HALVINGS 10
 #define LS_ARMIJO 1e-4
 
+/* Tethers in the incremental potential: a node past its limit L from its anchor stores
+ * kt (d - L)^2 / 2 with kt = TETHER_INERTIA m / h^2, stiff against the step's inertia so that a
+ * solve leaves about 1 / (1 + TETHER_INERTIA) of an overshoot (the projection after the solve,
+ * src/tethers.c, takes the rest). One-sided and continuously differentiable, it is an energy
+ * like the others to Newton and the line search, so tethers cannot make a step gain energy the
+ * way a position projection alone does. */
+#define TETHER_INERTIA 1000
+
 #ifndef DRAPE_IMPLICIT_PRECONDITIONER
 #define DRAPE_IMPLICIT_PRECONDITIONER 1 /* 1: multigrid V-cycle; 0: block Jacobi (for measurements) */
 #endif
@@ -81,7 +89,7 @@ static int32_t level_dims(int32_t m, int32_t n, int32_t dims[][2])
 
 #define LEVEL_NODE_ARRAYS 29 /* a1 a2 nn (9), t1 t2, diag, fluid, free, inv_block (6), u b r (9) */
 #define LEVEL_EDGE_ARRAYS 6
-#define FINE_EXTRA_ARRAYS 18 /* xn, vn, xk, fext, grad, ap */
+#define FINE_EXTRA_ARRAYS 22 /* xn, vn, xk, fext, grad, ap, tether_k, tether_dir */
 
 static size_t reals_bytes(int32_t count) { return memory_align(sizeof(drape_real) * (size_t)count); }
 
@@ -127,9 +135,12 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor)
         TAKE(st->fext[a], s->count);
         TAKE(st->grad[a], s->count);
         TAKE(st->ap[a], s->count);
+        TAKE(st->level[0].tether_dir[a], s->count);
     }
+    TAKE(st->level[0].tether_k, s->count);
     for (int32_t L = 0; L < st->level_count; ++L) {
         implicit_level* lv = &st->level[L];
+        lv->tethered = 0;
         lv->m = dims[L][0];
         lv->n = dims[L][1];
         lv->count = lv->m * lv->n;
@@ -156,6 +167,8 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor)
             lv->w11 = s->w11;
             lv->w22 = s->w22;
         } else {
+            lv->tether_k = NULL;
+            for (int a = 0; a < 3; ++a) lv->tether_dir[a] = NULL;
             TAKE(lv->area1, lv->m);
             TAKE(lv->w1, lv->m);
             TAKE(lv->w11, lv->m);
@@ -400,6 +413,14 @@ static void level_apply(const implicit_level* lv, const surface_coefficients* co
             const drape_real fl = lv->fluid[i] * nu, keep = lv->free[i];
             for (int a = 0; a < 3; ++a) out[a][i] = keep * (lv->diag[i] * u[a][i] - h2 * f[a][i] + fl * lv->nn[a][i]);
         }
+        if (lv->fine && lv->tethered)
+            for (int32_t i = 0; i < lv->count; ++i) {
+                const drape_real tk = lv->tether_k[i];
+                if (tk == 0) continue;
+                const drape_real* const t[3] = {lv->tether_dir[0], lv->tether_dir[1], lv->tether_dir[2]};
+                const drape_real along = tk * (t[0][i] * u[0][i] + t[1][i] * u[1][i] + t[2][i] * u[2][i]);
+                for (int a = 0; a < 3; ++a) out[a][i] += lv->free[i] * along * t[a][i];
+            }
         return;
     }
 }
@@ -483,6 +504,16 @@ static void level_blocks(const implicit_level* lv, const surface_coefficients* c
         b[3] += dg + fl * nrm[1] * nrm[1];
         b[4] += fl * nrm[1] * nrm[2];
         b[5] += dg + fl * nrm[2] * nrm[2];
+        if (lv->fine && lv->tethered && lv->tether_k[i] != 0) {
+            const double tk = (double)lv->tether_k[i];
+            const double t[3] = {(double)lv->tether_dir[0][i], (double)lv->tether_dir[1][i], (double)lv->tether_dir[2][i]};
+            b[0] += tk * t[0] * t[0];
+            b[1] += tk * t[0] * t[1];
+            b[2] += tk * t[0] * t[2];
+            b[3] += tk * t[1] * t[1];
+            b[4] += tk * t[1] * t[2];
+            b[5] += tk * t[2] * t[2];
+        }
         /* Inverse of the symmetric [[b0 b1 b2] [b1 b3 b4] [b2 b4 b5]] by cofactors. */
         const double c0 = b[3] * b[5] - b[4] * b[4], c1 = b[2] * b[4] - b[1] * b[5], c2 = b[1] * b[4] - b[2] * b[3];
         const double det = b[0] * c0 + b[1] * c1 + b[2] * c2;
@@ -770,6 +801,73 @@ static double stress_pass(implicit_work* work, int parallel, uint32_t flags)
     return energy;
 }
 
+/* ---- tethers ---- */
+
+static int tethers_in_solve(const surface* s, uint32_t effects)
+{
+    return (effects & EFFECT_TETHERS) && s->tethered_nodes > 0 && s->tether_anchor != NULL;
+}
+
+/* Node i past its tether's limit: its distance d from the anchor, the limit L and the unit
+ * direction away from the anchor; 0 when within (or untethered). */
+static int tether_excess(const surface* s, int32_t i, drape_real dir[3], drape_real* d, drape_real* L)
+{
+    const int32_t a = s->tether_anchor[i];
+    if (a < 0) return 0;
+    const drape_real dx = s->x[i] - s->x[a], dy = s->y[i] - s->y[a], dz = s->z[i] - s->z[a];
+    const drape_real d2 = dx * dx + dy * dy + dz * dz, limit = s->tether_limit[i];
+    if (!(d2 > limit * limit)) return 0;
+    const drape_real length = real_sqrt(d2);
+    dir[0] = dx / length;
+    dir[1] = dy / length;
+    dir[2] = dz / length;
+    *d = length;
+    *L = limit;
+    return 1;
+}
+
+/* The tethers' energy at the iterate, over the free nodes; with grad set, their gradient is added. */
+static double tether_terms(const surface* s, drape_real h, drape_real* const grad[3])
+{
+    const implicit_level* lv = &s->implicit->level[0];
+    const drape_real inv_h2 = 1 / (h * h);
+    double energy = 0;
+    for (int32_t i = 0; i < s->count; ++i) {
+        drape_real dir[3], d, L;
+        if (lv->free[i] == 0 || !tether_excess(s, i, dir, &d, &L)) continue;
+        const drape_real kt = TETHER_INERTIA * inv_h2 / s->inv_mass[i], over = d - L;
+        energy += 0.5 * (double)kt * (double)over * (double)over;
+        if (grad)
+            for (int a = 0; a < 3; ++a) grad[a][i] += kt * over * dir[a];
+    }
+    return energy;
+}
+
+/* 1 when the iterate has a free node past its limit whose tether the system left out. */
+static int tether_newly_past(const surface* s, const implicit_level* lv)
+{
+    for (int32_t i = 0; i < s->count; ++i) {
+        drape_real dir[3], d, L;
+        if (lv->free[i] != 0 && lv->tether_k[i] == 0 && tether_excess(s, i, dir, &d, &L)) return 1;
+    }
+    return 0;
+}
+
+/* The tethers' Hessian at the iterate, scaled by h^2: the isotropic part into the level's diagonal,
+ * the part along each tether into tether_k and tether_dir. */
+static void tether_system(const surface* s, implicit_level* lv)
+{
+    for (int32_t i = 0; i < s->count; ++i) {
+        drape_real dir[3], d, L;
+        lv->tether_k[i] = 0;
+        if (lv->free[i] == 0 || !tether_excess(s, i, dir, &d, &L)) continue;
+        const drape_real k = TETHER_INERTIA / s->inv_mass[i];
+        lv->diag[i] += k * (1 - L / d);
+        lv->tether_k[i] = k * L / d;
+        for (int a = 0; a < 3; ++a) lv->tether_dir[a][i] = dir[a];
+    }
+}
+
 /* ---- the step ---- */
 #ifdef DRAPE_IMPLICIT_DEBUG
 #include <stdio.h>
@@ -859,6 +957,12 @@ static double gradient(const drape_world* world, surface* s, uint32_t effects, d
         node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
         rest += node;
     }
+    if (tethers_in_solve(s, effects)) {
+        rest += tether_terms(s, h, st->grad);
+        norm2 = 0;
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i) norm2 += (double)st->grad[a][i] * (double)st->grad[a][i];
+    }
     *grad_norm2 = norm2;
     return rest;
 }
@@ -890,6 +994,7 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
         node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
         rest += node;
     }
+    if (tethers_in_solve(s, effects)) rest += tether_terms(s, h, NULL);
     return rest;
 }
 
@@ -915,6 +1020,8 @@ static void build_system(const drape_world* world, surface* s, uint32_t effects,
             lv->nn[1][i] = s->ny[i];
             lv->nn[2][i] = s->nz[i];
         }
+    lv->tethered = tethers_in_solve(s, effects);
+    if (lv->tethered) tether_system(s, lv);
     level_blocks(lv, &s->coefficients, curvature, h);
     if (DRAPE_IMPLICIT_PRECONDITIONER == 0) return;
     for (int32_t L = 1; L < st->level_count; ++L) {
@@ -998,10 +1105,11 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         for (int32_t i = 0; i < s->count; ++i) st->fext[a][i] += f[i];
     }
     mark_held(world, s, effects, lv);
-    /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration (held nodes stay at their targets). */
+    /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration; held nodes stay where
+     * the pins put them for t + h (their targets: a moving pin is already at its end of the substep). */
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i)
-            x[a][i] = st->xn[a][i] + lv->free[i] * h * (2 * st->vn[a][i] - st->xk[a][i]);
+            if (lv->free[i] != 0) x[a][i] = st->xn[a][i] + h * (2 * st->vn[a][i] - st->xk[a][i]);
 
     /* The energy scale of the step: twice the kinetic energy at t plus the energy a free fall
      * under the external forces gains over h, sum (|m v_n|^2 + h^2 |f_ext|^2) / m. */
@@ -1034,7 +1142,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             converged = !(slope > 0) && reference > 0 ? 1 : 0; /* grad = 0: at the minimum already */
             break;
         }
-        const int last = decrement <= (double)s->newton_tolerance * reference;
+        int last = decrement <= (double)s->newton_tolerance * reference;
         for (int a = 0; a < 3; ++a) memcpy(st->xk[a], x[a], bytes);
         drape_real alpha = 1;
         int accepted = 0;
@@ -1042,7 +1150,9 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         for (int halving = 0; halving <= LS_HALVINGS; ++halving) {
             for (int a = 0; a < 3; ++a)
                 for (int32_t i = 0; i < s->count; ++i) x[a][i] = st->xk[a][i] + alpha * dx[a][i];
-            /* Within tolerance the step is too small to be worth checking: take it whole. */
+            /* Within tolerance the step is too small to be worth checking: take it whole, unless it
+             * takes a node past a tether the system did not hold (its energy is not in the model). */
+            if (last && lv->tethered && tether_newly_past(s, lv)) last = 0; /* and Newton goes on */
             if (last) {
                 accepted = 1;
                 break;

@@ -13,7 +13,9 @@
 /// One level of the hierarchy: level 0 is the surface's own grid, level L + 1 takes every other
 /// node of level L along each side (and the last one). Its operator is the Newton system
 /// A = D + h^2 K + F rediscretised on the level: D = mass + h damping (scalar per node), K the
-/// Gauss-Newton stiffness with the frozen tangents, normals and tensions, F = h nu A n n^T.
+/// Gauss-Newton stiffness with the frozen tangents, normals and tensions, F = h nu A n n^T; on
+/// level 0 with tethers, T = h^2 kt ((1 - L/d) I + (L/d) t t^T) for a node past its limit (its
+/// isotropic part in D, so that the coarse levels see it too).
 typedef struct implicit_level {
     int32_t m, n, count;
     struct surface* fine;               ///< level 0: its surface; else NULL
@@ -27,6 +29,9 @@ typedef struct implicit_level {
     drape_real *free;                   ///< 1 for a free node, 0 for a held one
     drape_real *inv_block[6];           ///< inverse 3x3 diagonal block (xx xy xz yy yz zz), 0 where held
     drape_real *u[3], *b[3], *r[3];     ///< V-cycle: correction, right-hand side, residual
+    int32_t tethered;                   ///< level 0: 1 while tether terms are part of the system
+    drape_real *tether_k, *tether_dir[3]; ///< level 0 only (NULL on coarse ones): h^2 kt L / d along the
+                                          ///< unit tether direction of a node past its limit, else 0
 } implicit_level;
 
 /// The solver's memory, inside the surface's block (only for implicit surfaces).

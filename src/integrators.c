@@ -301,6 +301,15 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
             const double start = drape_implicit_begin(world, s, effects, flags, h, parallel, save && step == 0, kinetic);
             if (step == 0) internal = start;
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_FORCES, h);
+            work.path.along = (drape_real)(step + 1) / (drape_real)substeps;
+            work.path.end = step == substeps - 1;
+            if (effects & EFFECT_PINS) {
+                /* Backward Euler takes the held nodes at t + h: moving pins go to their end of the
+                 * substep before the solve (no work counted: the pass after the solve counts it). */
+                pin_path before = work.path;
+                before.first_pass = 1;
+                drape_effects_apply_pins(world, s, 0, s->count, &before);
+            }
             drape_implicit_finish(world, s, effects, flags, h, parallel);
             if (s->max_speed > 0) clamp_speed(s, h, 0, s->count);
             if (effects & EFFECT_CONTACT) {
@@ -312,10 +321,9 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
                 for (int32_t b = 0; b < s->band_count; ++b) *custom += s->band_energy[b];
             }
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
-            /* The solve held pinned nodes where they were; moving pins take them along their path
-             * here, and the tethers' limit follows (src/tethers.h's hook for this scheme). */
-            work.path.along = (drape_real)(step + 1) / (drape_real)substeps;
-            work.path.end = step == substeps - 1;
+            /* The solve left the held nodes at v = 0: the pins give them their path's velocity back
+             * (and count their work), and the tethers' projection takes what the solve left past a
+             * limit (src/tethers.h's hook for this scheme). */
             if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count, &work.path);
             if (tethered) s->tether_work[0] += drape_tethers_project(s, 0, s->count, h);
         }

@@ -107,7 +107,7 @@ static void watch_effect(drape_effect_state* state, void* user)
 static void moving_pins_follow_their_path(void** state)
 {
     (void)state;
-    for (int integrator = DRAPE_INTEGRATOR_EULER; integrator <= DRAPE_INTEGRATOR_SEMI_IMPLICIT; ++integrator)
+    for (int integrator = DRAPE_INTEGRATOR_EULER; integrator <= DRAPE_INTEGRATOR_IMPLICIT; ++integrator)
         for (int fixed = 0; fixed <= (integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT ? 0 : 1); ++fixed) {
             drape_world_def wdef = drape_default_world_def();
             drape_surface_def def = hanging_def(16, 16, 200, integrator);
@@ -183,7 +183,10 @@ static void moving_pins_follow_their_path(void** state)
                 }
             }
             printf("  %s, %s substeps: 61 steps on the path, last step %d substeps\n",
-                   integrator == DRAPE_INTEGRATOR_EULER ? "euler" : (integrator == DRAPE_INTEGRATOR_VERLET ? "verlet" : "semi-implicit"), fixed ? "64" : "auto",
+                   integrator == DRAPE_INTEGRATOR_EULER    ? "euler"
+               : integrator == DRAPE_INTEGRATOR_VERLET ? "verlet"
+               : integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT ? "semi-implicit"
+                                                             : "implicit", fixed ? "64" : "auto",
                    info_of(&r).last_substeps);
             free(x);
             free(v);
@@ -444,7 +447,7 @@ static double worst_tether_ratio(rig* r, const int32_t* pinned, int pins, const 
 static void tethered_nodes_stay_within_their_limits(void** state)
 {
     (void)state;
-    for (int integrator = DRAPE_INTEGRATOR_EULER; integrator <= DRAPE_INTEGRATOR_SEMI_IMPLICIT; ++integrator) {
+    for (int integrator = DRAPE_INTEGRATOR_EULER; integrator <= DRAPE_INTEGRATOR_IMPLICIT; ++integrator) {
         double worst[2] = {0, 0};
         for (int tethers = 0; tethers <= 1; ++tethers) {
             drape_world_def wdef = drape_default_world_def();
@@ -467,7 +470,10 @@ static void tethered_nodes_stay_within_their_limits(void** state)
             test_world_free(&r.tw);
         }
         printf("  %s: worst distance / limit %.4f without tethers, %.7f with\n",
-               integrator == DRAPE_INTEGRATOR_EULER ? "euler" : (integrator == DRAPE_INTEGRATOR_VERLET ? "verlet" : "semi-implicit"),
+               integrator == DRAPE_INTEGRATOR_EULER    ? "euler"
+               : integrator == DRAPE_INTEGRATOR_VERLET ? "verlet"
+               : integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT ? "semi-implicit"
+                                                             : "implicit",
                worst[0], worst[1]);
         assert_true(worst[0] > 1.05);
     }

@@ -95,29 +95,36 @@ static void stiff_100_is_stable_at_frame_rate(void** state)
     check_stiff(100, 100000, 3);
 }
 
+/* Also with tethers, whose one-sided term is part of the potential Newton lowers (a loose Newton
+ * tolerance once let a step take nodes past tethers unchecked, and the sheet gained energy). */
 static void undamped_sheet_never_gains_energy(void** state)
 {
     (void)state;
-    drape_world_def wdef = drape_default_world_def();
-    test_world tw;
-    assert_int_equal(test_world_make(&tw, &wdef), 0);
-    drape_surface_def def = hanging_def(24, 1000);
-    drape_surface_id id;
-    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
-    pin_corners(tw.world, id, 24);
-    /* The swing: the drop of the centre of mass of a sheet hung from one edge, M g (side / 2). */
-    const double swing = 0.2 * 1.5 * 1.5 * 9.8 * 0.75;
-    drape_energy e;
-    assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
-    double previous = e.kinetic + e.internal + e.gravity;
-    for (int step = 0; step < 90; ++step) {
-        assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+    static const struct { int tethers; double newton_tolerance; } cases[3] = {{0, 1e-2}, {1, 1e-2}, {1, 0.1}};
+    for (int c = 0; c < 3; ++c) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_surface_def def = hanging_def(24, 1000);
+        def.tethers = cases[c].tethers;
+        def.newton_tolerance = (drape_real)cases[c].newton_tolerance;
+        drape_surface_id id;
+        assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+        pin_corners(tw.world, id, 24);
+        /* The swing: the drop of the centre of mass of a sheet hung from one edge, M g (side / 2). */
+        const double swing = 0.2 * 1.5 * 1.5 * 9.8 * 0.75;
+        drape_energy e;
         assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
-        const double total = e.kinetic + e.internal + e.gravity;
-        assert_true(total <= previous + 1e-3 * swing);
-        previous = total;
+        double previous = e.kinetic + e.internal + e.gravity;
+        for (int step = 0; step < 90; ++step) {
+            assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+            assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
+            const double total = e.kinetic + e.internal + e.gravity;
+            assert_true(total <= previous + 1e-3 * swing);
+            previous = total;
+        }
+        test_world_free(&tw);
     }
-    test_world_free(&tw);
 }
 
 static int32_t last_warning;
