@@ -1,6 +1,7 @@
 /* drape: the Irrlicht adapter. See drape_irrlicht.h. MIT licence: see LICENSE. */
 #include "drape_irrlicht.h"
 
+#include <cmath>
 #include <cstddef>
 
 namespace drape {
@@ -233,6 +234,203 @@ ClothSceneNode* addClothSceneNode(irr::scene::ISceneManager* manager, const drap
     }
     ClothSceneNode* node = new ClothSceneNode(parent != 0 ? parent : manager->getRootSceneNode(), manager, id);
     const drape_result attached = node->attach(world, surface, options);
+    if (result != 0) {
+        *result = attached;
+    }
+    if (attached != DRAPE_OK) {
+        node->remove();
+        node->drop();
+        return 0;
+    }
+    node->drop(); // the parent keeps the node alive
+    return node;
+}
+
+ColliderOptions::ColliderOptions() : color(255, 170, 170, 175), plane_half_size(5), tessellation(24)
+{
+    plane_focus[0] = 0;
+    plane_focus[1] = 0;
+    plane_focus[2] = 0;
+}
+
+ColliderSceneNode::ColliderSceneNode(irr::scene::ISceneNode* parent, irr::scene::ISceneManager* manager, irr::s32 id)
+    : irr::scene::ISceneNode(parent, manager, id), world_(0), collider_(), geometry_(drape_default_collider_def()),
+      box_(0, 0, 0, 0, 0, 0)
+{
+}
+
+/// A direction of drape's frame in Irrlicht's, of unit length.
+static irr::core::vector3df direction_to_irrlicht(const drape_real d[3])
+{
+    irr::core::vector3df v = to_irrlicht(convention(), d);
+    return v.normalize();
+}
+
+drape_result ColliderSceneNode::attach(const drape_world* world, drape_collider_id collider,
+                                       const ColliderOptions& options)
+{
+    removeAll();
+    parts_.clear();
+    world_ = 0;
+    drape_collider_def g;
+    const drape_result result = drape_collider_get_geometry(world, collider, &g);
+    if (result != DRAPE_OK) {
+        return result;
+    }
+    world_ = world;
+    collider_ = collider;
+    geometry_ = g;
+    options_ = options;
+    irr::scene::ISceneManager* smgr = SceneManager;
+    const irr::scene::IGeometryCreator* creator = smgr->getGeometryCreator();
+    const irr::s32 tess = (irr::s32)(options.tessellation < 3 ? 3 : options.tessellation);
+    switch (g.shape) {
+    case DRAPE_COLLIDER_SPHERE:
+        parts_.push_back(smgr->addSphereSceneNode((irr::f32)g.radius, tess, this));
+        break;
+    case DRAPE_COLLIDER_CAPSULE: {
+        const drape_real d[3] = {g.b[0] - g.a[0], g.b[1] - g.a[1], g.b[2] - g.a[2]};
+        const irr::f32 length = (irr::f32)std::sqrt((double)(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+        // The cylinder runs along +y from the node's origin (the end a) to b; a sphere closes each end.
+        irr::scene::IMesh* mesh = creator->createCylinderMesh((irr::f32)g.radius, length, (irr::u32)tess,
+                                                              options.color, false);
+        // Irrlicht 1.8 tilts the normals of the cylinder's top ring upwards (as for a cap it was not
+        // asked for), which shades the side like a cone: make every normal radial.
+        for (irr::u32 b = 0; b < mesh->getMeshBufferCount(); ++b) {
+            irr::scene::IMeshBuffer* mb = mesh->getMeshBuffer(b);
+            for (irr::u32 v = 0; v < mb->getVertexCount(); ++v) {
+                const irr::core::vector3df p = mb->getPosition(v);
+                mb->getNormal(v) = irr::core::vector3df(p.X, 0, p.Z).normalize();
+            }
+        }
+        parts_.push_back(smgr->addMeshSceneNode(mesh, this));
+        mesh->drop();
+        parts_.push_back(smgr->addSphereSceneNode((irr::f32)g.radius, tess, this));
+        parts_.push_back(smgr->addSphereSceneNode((irr::f32)g.radius, tess, this, -1, irr::core::vector3df(0, length, 0)));
+        break;
+    }
+    case DRAPE_COLLIDER_BOX:
+        // A unit cube (corners at +-0.5) scaled to the full extents along the box's own axes.
+        parts_.push_back(smgr->addCubeSceneNode(1.0f, this, -1, irr::core::vector3df(0, 0, 0),
+                                                irr::core::vector3df(0, 0, 0),
+                                                irr::core::vector3df((irr::f32)(2 * g.half_extents[0]),
+                                                                     (irr::f32)(2 * g.half_extents[1]),
+                                                                     (irr::f32)(2 * g.half_extents[2]))));
+        break;
+    default: { // DRAPE_COLLIDER_PLANE: a square in the node's x-z plane, its normal the node's +y
+        const irr::u32 tiles = 32; // small triangles: the plain software driver drops those reaching behind the camera
+        const irr::f32 tile = 2 * options.plane_half_size / (irr::f32)tiles;
+        irr::scene::IMesh* mesh = creator->createPlaneMesh(irr::core::dimension2df(tile, tile),
+                                                           irr::core::dimension2du(tiles, tiles));
+        parts_.push_back(smgr->addMeshSceneNode(mesh, this));
+        mesh->drop();
+        break;
+    }
+    }
+    for (irr::u32 i = 0; i < parts_.size(); ++i) {
+        irr::scene::IMeshSceneNode* part = parts_[i];
+        smgr->getMeshManipulator()->setVertexColors(part->getMesh(), options.color);
+        // Burning's Video lights the material colours, the other drivers the vertex colours.
+        irr::video::SMaterial& material = part->getMaterial(0);
+        material.Lighting = true;
+        material.DiffuseColor = options.color;
+        material.AmbientColor = options.color;
+        material.ColorMaterial = irr::video::ECM_DIFFUSE;
+        material.BackfaceCulling = g.shape != DRAPE_COLLIDER_PLANE; // a plane is seen from both sides
+    }
+    return update();
+}
+
+drape_result ColliderSceneNode::update()
+{
+    if (world_ == 0) {
+        return DRAPE_ERROR_INVALID_ARGUMENT;
+    }
+    drape_collider_def g;
+    const drape_result result = drape_collider_get_geometry(world_, collider_, &g);
+    if (result != DRAPE_OK) {
+        return result;
+    }
+    geometry_ = g;
+    const drape_vertex_convention frame = convention();
+    // The node's origin and its axes (columns of the rotation) in Irrlicht's frame. Negating z
+    // turns drape's right-handed axes into a left-handed set, so the third axis is re-derived
+    // (boxes and the other shapes are symmetric under it): the rotation stays proper.
+    irr::core::vector3df origin, x(1, 0, 0), y(0, 1, 0), z(0, 0, 1);
+    switch (g.shape) {
+    case DRAPE_COLLIDER_SPHERE:
+        origin = to_irrlicht(frame, g.center);
+        break;
+    case DRAPE_COLLIDER_CAPSULE: {
+        origin = to_irrlicht(frame, g.a);
+        y = to_irrlicht(frame, g.b) - origin;
+        y.normalize();
+        break;
+    }
+    case DRAPE_COLLIDER_BOX:
+        origin = to_irrlicht(frame, g.center);
+        x = direction_to_irrlicht(&g.axes[0]);
+        y = direction_to_irrlicht(&g.axes[3]);
+        z = direction_to_irrlicht(&g.axes[6]);
+        if (x.crossProduct(y).dotProduct(z) < 0) z = -z;
+        break;
+    default: {
+        drape_real along = 0;
+        for (int i = 0; i < 3; ++i) along += (options_.plane_focus[i] - g.point[i]) * g.normal[i];
+        drape_real centre[3];
+        for (int i = 0; i < 3; ++i) centre[i] = options_.plane_focus[i] - along * g.normal[i];
+        origin = to_irrlicht(frame, centre);
+        y = direction_to_irrlicht(g.normal);
+        break;
+    }
+    }
+    if (g.shape == DRAPE_COLLIDER_CAPSULE || g.shape == DRAPE_COLLIDER_PLANE) {
+        // Any x perpendicular to y; then z = x cross y makes (x, y, z) a proper rotation.
+        const irr::core::vector3df reference = std::fabs(y.X) < 0.9f ? irr::core::vector3df(1, 0, 0)
+                                                                      : irr::core::vector3df(0, 0, 1);
+        x = reference - y * reference.dotProduct(y);
+        x.normalize();
+        z = x.crossProduct(y);
+    }
+    irr::core::matrix4 rotation; // Irrlicht keeps the image of each axis in M[0..2], M[4..6], M[8..10]
+    rotation[0] = x.X; rotation[1] = x.Y; rotation[2] = x.Z;
+    rotation[4] = y.X; rotation[5] = y.Y; rotation[6] = y.Z;
+    rotation[8] = z.X; rotation[9] = z.Y; rotation[10] = z.Z;
+    setPosition(origin);
+    setRotation(rotation.getRotationDegrees());
+    updateAbsolutePosition();
+    for (irr::u32 i = 0; i < parts_.size(); ++i) {
+        parts_[i]->updateAbsolutePosition();
+    }
+    return DRAPE_OK;
+}
+
+void ColliderSceneNode::OnRegisterSceneNode()
+{
+    ISceneNode::OnRegisterSceneNode(); // the children, while visible
+}
+
+void ColliderSceneNode::render()
+{
+}
+
+const irr::core::aabbox3d<irr::f32>& ColliderSceneNode::getBoundingBox() const
+{
+    return box_;
+}
+
+ColliderSceneNode* addColliderSceneNode(irr::scene::ISceneManager* manager, const drape_world* world,
+                                        drape_collider_id collider, const ColliderOptions& options,
+                                        irr::scene::ISceneNode* parent, irr::s32 id, drape_result* result)
+{
+    if (manager == 0) {
+        if (result != 0) {
+            *result = DRAPE_ERROR_INVALID_ARGUMENT;
+        }
+        return 0;
+    }
+    ColliderSceneNode* node = new ColliderSceneNode(parent != 0 ? parent : manager->getRootSceneNode(), manager, id);
+    const drape_result attached = node->attach(world, collider, options);
     if (result != 0) {
         *result = attached;
     }

@@ -134,6 +134,59 @@ ClothSceneNode* addClothSceneNode(irr::scene::ISceneManager* manager, const drap
                                   irr::scene::ISceneNode* parent = 0, irr::s32 id = -1,
                                   drape_result* result = 0);
 
+/// How addColliderSceneNode() draws a collider.
+struct ColliderOptions {
+    irr::video::SColor color;            ///< vertex and material colour; default light grey
+    irr::f32 plane_half_size;            ///< a plane is drawn as a square of side 2 plane_half_size m (default 5)
+    drape_real plane_focus[3];           ///< the square is centred where this drape point projects onto the plane
+    irr::u32 tessellation;               ///< segments around spheres and capsules (default 24)
+    /// The defaults above (focus at drape's origin).
+    ColliderOptions();
+};
+
+/// A drape collider drawn with Irrlicht's own nodes, as children of this (empty) node: a sphere
+/// by a sphere scene node, a capsule by a cylinder mesh and two spheres, a box by a unit cube
+/// scene node scaled to its extents, a plane by a flat square mesh. update() reads the collider's
+/// current geometry with drape_collider_get_geometry() and poses the node in Irrlicht's frame
+/// (drape's z negated), so a moving collider is followed when update() is called every frame.
+class ColliderSceneNode : public irr::scene::ISceneNode {
+public:
+    /// A node under parent; attach() it to a collider before it draws anything.
+    ColliderSceneNode(irr::scene::ISceneNode* parent, irr::scene::ISceneManager* manager, irr::s32 id = -1);
+
+    /// Builds the child nodes for a live collider (its shape and sizes never change) and poses them.
+    drape_result attach(const drape_world* world, drape_collider_id collider,
+                        const ColliderOptions& options = ColliderOptions());
+    /// Poses the node at the collider's current geometry and updates the absolute transformations.
+    drape_result update();
+    /// The geometry the last attach() or update() read, in drape's frame.
+    const drape_collider_def& getGeometry() const { return geometry_; }
+    /// The child mesh nodes that draw the collider (1 for a sphere, box or plane, 3 for a capsule).
+    const irr::core::array<irr::scene::IMeshSceneNode*>& getParts() const { return parts_; }
+
+    /// Registers the children while the node is visible; the node itself draws nothing.
+    void OnRegisterSceneNode() override;
+    /// Nothing: the children draw the collider.
+    void render() override;
+    /// An empty box at the node's origin (the children carry their own boxes).
+    const irr::core::aabbox3d<irr::f32>& getBoundingBox() const override;
+
+private:
+    const drape_world* world_;
+    drape_collider_id collider_;
+    drape_collider_def geometry_;
+    ColliderOptions options_;
+    irr::core::array<irr::scene::IMeshSceneNode*> parts_;
+    irr::core::aabbox3d<irr::f32> box_;
+};
+
+/// Adds a ColliderSceneNode bound to a collider under parent (the root when NULL); the scene graph
+/// owns it. Returns NULL (and fills result when given) if attach() failed.
+ColliderSceneNode* addColliderSceneNode(irr::scene::ISceneManager* manager, const drape_world* world,
+                                        drape_collider_id collider, const ColliderOptions& options = ColliderOptions(),
+                                        irr::scene::ISceneNode* parent = 0, irr::s32 id = -1,
+                                        drape_result* result = 0);
+
 } // namespace irrlicht
 } // namespace drape
 

@@ -18,6 +18,7 @@
 
 #include <irrlicht.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -47,6 +48,7 @@ struct Options {
     u32 width;
     u32 height;
     video::E_DRIVER_TYPE driver;
+    double view[3]; // scenes with colliders: the direction the camera looks from, in drape's frame
 };
 
 struct Simulation {
@@ -56,6 +58,13 @@ struct Simulation {
     drape_real time_step;
     int node_count;
     int resolution[2];
+    drape_scene scene;                // kept for the colliders' and pins' motion keyframes
+    std::vector<uint64_t> workspace;  // the scene lives in it
+    drape_real thickness;             // the surface's material thickness (collision distance)
+    Simulation() : memory(0), world(0), surface(), time_step(0), node_count(0), scene(), thickness(0)
+    {
+        resolution[0] = resolution[1] = 0;
+    }
 };
 
 struct VertexCheck {
@@ -79,7 +88,7 @@ void usage()
 {
     std::fprintf(stderr,
                  "usage: irrlicht_flag [SCENE.json] --screenshot FILE [--iterations N] [--steps-per-frame N]\n"
-                 "                     [--size WIDTHxHEIGHT] [--driver burnings|software]\n");
+                 "                     [--size WIDTHxHEIGHT] [--driver burnings|software] [--view DX,DY,DZ]\n");
 }
 
 bool parse_options(int argc, char** argv, Options* o)
@@ -91,6 +100,9 @@ bool parse_options(int argc, char** argv, Options* o)
     o->width = 640;
     o->height = 480;
     o->driver = video::EDT_BURNINGSVIDEO;
+    o->view[0] = 0.9; // from the right (+x), behind (-z) and above
+    o->view[1] = 0.3;
+    o->view[2] = -0.45;
     for (int i = 1; i < argc; ++i) {
         const char* a = argv[i];
         const bool has_value = i + 1 < argc;
@@ -112,6 +124,11 @@ bool parse_options(int argc, char** argv, Options* o)
             if (std::strcmp(d, "burnings") == 0) o->driver = video::EDT_BURNINGSVIDEO;
             else if (std::strcmp(d, "software") == 0) o->driver = video::EDT_SOFTWARE;
             else return false;
+        } else if (std::strcmp(a, "--view") == 0 && has_value) {
+            double* v = o->view;
+            if (std::sscanf(argv[++i], "%lf,%lf,%lf", &v[0], &v[1], &v[2]) != 3 ||
+                !(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > 1e-12))
+                return false;
         } else if (a[0] != '-') {
             o->scene_path = a;
         } else {
@@ -145,8 +162,9 @@ int load_scene(const char* path, Simulation* sim)
     size_t workspace_bytes = 0;
     drape_scene_result sr = drape_scene_workspace_size(text.data(), text.size(), &workspace_bytes, &error);
     // uint64_t storage keeps the workspace aligned to DRAPE_SCENE_WORKSPACE_ALIGNMENT.
-    std::vector<uint64_t> workspace(workspace_bytes / sizeof(uint64_t) + 1);
-    drape_scene scene;
+    std::vector<uint64_t>& workspace = sim->workspace;
+    workspace.assign(workspace_bytes / sizeof(uint64_t) + 1, 0);
+    drape_scene& scene = sim->scene;
     if (sr == DRAPE_SCENE_OK) {
         sr = drape_scene_parse(text.data(), text.size(), workspace.data(), workspace.size() * sizeof(uint64_t),
                                &scene, &error);
@@ -168,6 +186,7 @@ int load_scene(const char* path, Simulation* sim)
     drape_surface_info info;
     drape_surface_get_info(sim->world, sim->surface, &info);
     sim->time_step = scene.time_step;
+    sim->thickness = scene.surface_def.material.thickness;
     sim->node_count = info.node_count;
     sim->resolution[0] = info.resolution[0];
     sim->resolution[1] = info.resolution[1];
@@ -334,6 +353,277 @@ bool check_culling(IrrlichtDevice* device, const Simulation& sim, u32* front_pix
     return true;
 }
 
+/* ---- colliders (scenes with environment.colliders) ---- */
+
+const double clearance_factor = 0.9;      // every node stays >= 0.9 thickness from every collider
+const double pose_tolerance = 1e-4;       // m: a collider node's vertices lie on or inside its collider
+const double extent_tolerance = 0.02;     // share of the collider's size the nodes' extent may fall short by
+const u32 min_collider_pixels = 150;      // pixels of a collider's colour inside the box it projects into
+
+/// The colour each shape is drawn in: none is red, none is the sky's.
+video::SColor collider_color(int32_t shape)
+{
+    switch (shape) {
+    case DRAPE_COLLIDER_SPHERE: return video::SColor(255, 235, 185, 50);  // gold
+    case DRAPE_COLLIDER_CAPSULE: return video::SColor(255, 60, 110, 210); // blue
+    case DRAPE_COLLIDER_BOX: return video::SColor(255, 60, 170, 70);      // green
+    default: return video::SColor(255, 150, 150, 150);                    // plane: grey
+    }
+}
+
+/// Whether a pixel has the hue of a shape's colour (lit or unlit; the cloth, the sky and the other
+/// shapes' colours do not pass).
+bool is_collider_color(int32_t shape, const video::SColor& c)
+{
+    const int r = (int)c.getRed(), g = (int)c.getGreen(), b = (int)c.getBlue();
+    switch (shape) {
+    case DRAPE_COLLIDER_SPHERE: return r >= 2 * b + red_margin && g >= 2 * b + red_margin && 3 * g >= 2 * r;
+    case DRAPE_COLLIDER_CAPSULE: return b >= 2 * r + red_margin && b >= g + red_margin;
+    case DRAPE_COLLIDER_BOX: return g >= 2 * r + red_margin && g >= 2 * b + red_margin;
+    default: {
+        const int hi = std::max(r, std::max(g, b)), lo = std::min(r, std::min(g, b));
+        return hi - lo <= 10 && hi >= 24;
+    }
+    }
+}
+
+const char* shape_name(int32_t shape)
+{
+    switch (shape) {
+    case DRAPE_COLLIDER_SPHERE: return "sphere";
+    case DRAPE_COLLIDER_CAPSULE: return "capsule";
+    case DRAPE_COLLIDER_BOX: return "box";
+    default: return "plane";
+    }
+}
+
+/// Signed distance from p to a collider (negative inside), written out here from the shapes'
+/// definitions in drape.h, independently of the core's contact code.
+double signed_distance(const drape_collider_def& g, const double p[3])
+{
+    switch (g.shape) {
+    case DRAPE_COLLIDER_PLANE: {
+        double d = 0;
+        for (int i = 0; i < 3; ++i) d += (p[i] - (double)g.point[i]) * (double)g.normal[i];
+        return d;
+    }
+    case DRAPE_COLLIDER_SPHERE: {
+        double d2 = 0;
+        for (int i = 0; i < 3; ++i) d2 += (p[i] - (double)g.center[i]) * (p[i] - (double)g.center[i]);
+        return std::sqrt(d2) - (double)g.radius;
+    }
+    case DRAPE_COLLIDER_CAPSULE: {
+        double ab[3], ap[3], ab2 = 0, t = 0;
+        for (int i = 0; i < 3; ++i) {
+            ab[i] = (double)g.b[i] - (double)g.a[i];
+            ap[i] = p[i] - (double)g.a[i];
+            ab2 += ab[i] * ab[i];
+            t += ap[i] * ab[i];
+        }
+        t = std::min(1.0, std::max(0.0, t / ab2));
+        double d2 = 0;
+        for (int i = 0; i < 3; ++i) d2 += (ap[i] - t * ab[i]) * (ap[i] - t * ab[i]);
+        return std::sqrt(d2) - (double)g.radius;
+    }
+    default: { // box: the distance outside, or minus the depth inside
+        double outside2 = 0, inside = -1e300;
+        for (int a = 0; a < 3; ++a) {
+            double q = 0;
+            for (int i = 0; i < 3; ++i) q += (p[i] - (double)g.center[i]) * (double)g.axes[3 * a + i];
+            const double d = std::fabs(q) - (double)g.half_extents[a];
+            if (d > 0) outside2 += d * d;
+            inside = std::max(inside, d);
+        }
+        return outside2 > 0 ? std::sqrt(outside2) : inside;
+    }
+    }
+}
+
+/// The collider's axis-aligned extent in drape's frame (not for planes).
+void collider_bounds(const drape_collider_def& g, double low[3], double high[3])
+{
+    for (int i = 0; i < 3; ++i) {
+        switch (g.shape) {
+        case DRAPE_COLLIDER_SPHERE:
+            low[i] = (double)g.center[i] - (double)g.radius;
+            high[i] = (double)g.center[i] + (double)g.radius;
+            break;
+        case DRAPE_COLLIDER_CAPSULE:
+            low[i] = std::min((double)g.a[i], (double)g.b[i]) - (double)g.radius;
+            high[i] = std::max((double)g.a[i], (double)g.b[i]) + (double)g.radius;
+            break;
+        default: {
+            double reach = 0;
+            for (int a = 0; a < 3; ++a) reach += std::fabs((double)g.axes[3 * a + i]) * (double)g.half_extents[a];
+            low[i] = (double)g.center[i] - reach;
+            high[i] = (double)g.center[i] + reach;
+        }
+        }
+    }
+}
+
+/// Irrlicht's point back in drape's frame: z negated (left-handed to right-handed), metres.
+void irrlicht_to_drape(const core::vector3df& v, double p[3])
+{
+    p[0] = (double)v.X;
+    p[1] = (double)v.Y;
+    p[2] = -(double)v.Z;
+}
+
+struct ColliderCheck {
+    double min_clearance;      // smallest signed distance of any node to any collider, after any step
+    int32_t closest_shape;
+    long steps_checked;
+    double max_pose_error;     // largest distance of a collider node's vertex outside its collider
+    double max_extent_shortfall; // largest share of a collider's size its nodes fall short of reaching
+    long frames_checked;
+    double max_travel;         // farthest any collider node moved from where it started, m
+};
+
+/// Check 4, after every step: each node is at least 0.9 thickness outside each collider.
+void check_clearance(const Simulation& sim, const std::vector<drape_collider_id>& ids, ColliderCheck* check)
+{
+    std::vector<drape_real> xyz(3 * (size_t)sim.node_count);
+    drape_surface_get_positions(sim.world, sim.surface, xyz.data(), xyz.size());
+    for (size_t c = 0; c < ids.size(); ++c) {
+        drape_collider_def g;
+        if (drape_collider_get_geometry(sim.world, ids[c], &g) != DRAPE_OK) {
+            check->min_clearance = -1e30;
+            continue;
+        }
+        for (int node = 0; node < sim.node_count; ++node) {
+            const double p[3] = {(double)xyz[3 * (size_t)node], (double)xyz[3 * (size_t)node + 1],
+                                 (double)xyz[3 * (size_t)node + 2]};
+            double d = signed_distance(g, p);
+            if (d != d) d = -1e30;
+            if ((check->steps_checked == 0 && c == 0 && node == 0) || d < check->min_clearance) {
+                check->min_clearance = d;
+                check->closest_shape = g.shape;
+            }
+        }
+    }
+    ++check->steps_checked;
+}
+
+/// Check 5, every frame: every vertex of each collider's Irrlicht nodes, taken through the node's
+/// absolute transformation and mirrored back into drape's frame, lies on or inside the collider's
+/// current geometry (read from drape), and the vertices reach its extent along each axis.
+void check_collider_nodes(const std::vector<drape::irrlicht::ColliderSceneNode*>& nodes,
+                          const std::vector<core::vector3df>& start, ColliderCheck* check)
+{
+    for (size_t c = 0; c < nodes.size(); ++c) {
+        const drape_collider_def& g = nodes[c]->getGeometry();
+        double low[3] = {1e300, 1e300, 1e300}, high[3] = {-1e300, -1e300, -1e300};
+        const core::array<scene::IMeshSceneNode*>& parts = nodes[c]->getParts();
+        for (u32 k = 0; k < parts.size(); ++k) {
+            const core::matrix4& to_world = parts[k]->getAbsoluteTransformation();
+            scene::IMesh* mesh = parts[k]->getMesh();
+            for (u32 b = 0; b < mesh->getMeshBufferCount(); ++b) {
+                const scene::IMeshBuffer* mb = mesh->getMeshBuffer(b);
+                for (u32 v = 0; v < mb->getVertexCount(); ++v) {
+                    core::vector3df w = mb->getPosition(v);
+                    to_world.transformVect(w);
+                    double p[3];
+                    irrlicht_to_drape(w, p);
+                    const double d = signed_distance(g, p);
+                    track(g.shape == DRAPE_COLLIDER_PLANE ? std::fabs(d) : d, &check->max_pose_error);
+                    for (int i = 0; i < 3; ++i) {
+                        low[i] = std::min(low[i], p[i]);
+                        high[i] = std::max(high[i], p[i]);
+                    }
+                }
+            }
+        }
+        if (g.shape != DRAPE_COLLIDER_PLANE) {
+            double want_low[3], want_high[3];
+            collider_bounds(g, want_low, want_high);
+            double size = 0;
+            for (int i = 0; i < 3; ++i) size = std::max(size, want_high[i] - want_low[i]);
+            for (int i = 0; i < 3; ++i) {
+                track((low[i] - want_low[i]) / size, &check->max_extent_shortfall);
+                track((want_high[i] - high[i]) / size, &check->max_extent_shortfall);
+            }
+        }
+        track((nodes[c]->getAbsolutePosition() - start[c]).getLength(), &check->max_travel);
+    }
+    ++check->frames_checked;
+}
+
+/// The screen rectangle a collider's nodes' vertices project into (those in front of the camera).
+core::rect<s32> projected_collider_box(scene::ISceneManager* smgr, const drape::irrlicht::ColliderSceneNode* node,
+                                       u32 width, u32 height)
+{
+    scene::ISceneCollisionManager* collision = smgr->getSceneCollisionManager();
+    core::rect<s32> box(0, 0, 0, 0);
+    bool any = false;
+    const core::array<scene::IMeshSceneNode*>& parts = node->getParts();
+    for (u32 k = 0; k < parts.size(); ++k) {
+        scene::IMesh* mesh = parts[k]->getMesh();
+        for (u32 b = 0; b < mesh->getMeshBufferCount(); ++b) {
+            const scene::IMeshBuffer* mb = mesh->getMeshBuffer(b);
+            for (u32 v = 0; v < mb->getVertexCount(); ++v) {
+                core::vector3df w = mb->getPosition(v);
+                parts[k]->getAbsoluteTransformation().transformVect(w);
+                const core::position2d<s32> p = collision->getScreenCoordinatesFrom3DPosition(w);
+                if (p.X == -10000 && p.Y == -10000) continue;
+                if (!any) box = core::rect<s32>(p, p);
+                else box.addInternalPoint(p);
+                any = true;
+            }
+        }
+    }
+    box.LowerRightCorner += core::position2d<s32>(1, 1);
+    box.clipAgainst(core::rect<s32>(0, 0, (s32)width, (s32)height));
+    return box;
+}
+
+struct ColliderPixels {
+    int32_t shape;
+    core::rect<s32> box;
+    u32 inside;       // pixels of the shape's colour inside its box
+    u32 box_area;
+    u32 outside;      // pixels of the shape's colour outside the boxes of every collider of that shape
+};
+
+/// Check 6: in the screenshot read back from disk, each collider's colour covers part of the box
+/// it projects into, and (but for planes, whose square may reach behind the camera) appears
+/// nowhere outside the boxes of the colliders of its shape.
+std::vector<ColliderPixels> count_collider_pixels(video::IImage* image, scene::ISceneManager* smgr,
+                                                  const std::vector<drape::irrlicht::ColliderSceneNode*>& nodes)
+{
+    const core::dimension2d<u32> size = image->getDimension();
+    std::vector<ColliderPixels> out(nodes.size());
+    for (size_t c = 0; c < nodes.size(); ++c) {
+        out[c].shape = nodes[c]->getGeometry().shape;
+        out[c].box = projected_collider_box(smgr, nodes[c], size.Width, size.Height);
+        out[c].inside = out[c].box_area = out[c].outside = 0;
+    }
+    for (u32 y = 0; y < size.Height; ++y) {
+        for (u32 x = 0; x < size.Width; ++x) {
+            const video::SColor pixel = image->getPixel(x, y);
+            const core::position2d<s32> p((s32)x, (s32)y);
+            for (size_t c = 0; c < out.size(); ++c) {
+                const bool ours = is_collider_color(out[c].shape, pixel);
+                if (out[c].box.isPointInside(p)) {
+                    ++out[c].box_area;
+                    if (ours) ++out[c].inside;
+                }
+                if (!ours || out[c].shape == DRAPE_COLLIDER_PLANE) continue;
+                bool in_any = false;
+                for (size_t o = 0; o < out.size() && !in_any; ++o) {
+                    if (out[o].shape != out[c].shape) continue;
+                    core::rect<s32> margin = out[o].box;
+                    margin.UpperLeftCorner -= core::position2d<s32>(2, 2);
+                    margin.LowerRightCorner += core::position2d<s32>(2, 2);
+                    in_any = margin.isPointInside(p);
+                }
+                if (!in_any) ++out[c].outside;
+            }
+        }
+    }
+    return out;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -344,7 +634,6 @@ int main(int argc, char** argv)
         return 1;
     }
     Simulation sim;
-    std::memset(&sim, 0, sizeof sim);
     const int loaded = load_scene(o.scene_path, &sim);
     if (loaded != 0) return loaded;
 
@@ -359,7 +648,8 @@ int main(int argc, char** argv)
                      o.width, o.height);
         return 1;
     }
-    device->setWindowCaption(L"drape: flag in wind (Irrlicht)");
+    device->setWindowCaption(sim.scene.collider_count > 0 ? L"drape: cloth and colliders (Irrlicht)"
+                                                          : L"drape: flag in wind (Irrlicht)");
     video::IVideoDriver* driver = device->getVideoDriver();
     scene::ISceneManager* smgr = device->getSceneManager();
 
@@ -376,40 +666,144 @@ int main(int argc, char** argv)
         device->drop();
         return 3;
     }
-    // The rest flag spans x 0..15 and y 0..10 at z 0; the wind blows it towards -z (Irrlicht).
-    scene::ICameraSceneNode* camera =
-        smgr->addCameraSceneNode(0, core::vector3df(12.0f, 5.5f, -17.0f), core::vector3df(5.0f, 1.5f, -2.5f));
-    camera->setFarValue(500.0f);
-    // The mast: the pinned border B2 (l = 0) runs up it from the origin to (0, 10, 0).
-    scene::IMesh* mast_mesh = smgr->getGeometryCreator()->createCylinderMesh(0.15f, 21.0f, 12, video::SColor(255, 128, 128, 128));
-    scene::IMeshSceneNode* mast = smgr->addMeshSceneNode(mast_mesh, 0, -1, core::vector3df(0.0f, -10.5f, 0.0f));
-    mast_mesh->drop();
-    mast->getMaterial(0).DiffuseColor = video::SColor(255, 128, 128, 128);
-    mast->getMaterial(0).AmbientColor = video::SColor(255, 128, 128, 128);
-    // A directional light: Burning's Video attenuates point lights in its own way.
-    scene::ILightSceneNode* light = smgr->addLightSceneNode(0, core::vector3df(0, 0, 0), video::SColorf(0.9f, 0.9f, 0.9f));
-    light->setLightType(video::ELT_DIRECTIONAL);
-    light->setRotation(core::vector3df(40.0f, -30.0f, 0.0f)); // shining down and away from the camera
-    // Ambient light on the light, not the scene: Burning's Video adds the scene's ambient
-    // without the material's colour, which would wash the cloth out to grey.
-    light->getLightData().AmbientColor = video::SColorf(0.2f, 0.2f, 0.2f);
+    // Scenes with colliders: every collider drawn by Irrlicht's nodes, framed with the cloth.
+    std::vector<drape_collider_id> collider_ids;
+    std::vector<drape::irrlicht::ColliderSceneNode*> collider_nodes;
+    std::vector<core::vector3df> collider_start;
+    if (sim.scene.collider_count > 0) {
+        size_t count = 0;
+        collider_ids.resize((size_t)sim.scene.collider_count);
+        if (drape_world_get_colliders(sim.world, collider_ids.data(), collider_ids.size(), &count) != DRAPE_OK) {
+            std::fprintf(stderr, "irrlicht_flag: drape_world_get_colliders failed\n");
+            device->drop();
+            return 3;
+        }
+        collider_ids.resize(std::min(count, collider_ids.size()));
+        // The view's bounds: the cloth and every collider but the planes, in drape's frame.
+        std::vector<drape_real> xyz(3 * (size_t)sim.node_count);
+        drape_surface_get_positions(sim.world, sim.surface, xyz.data(), xyz.size());
+        double low[3] = {1e300, 1e300, 1e300}, high[3] = {-1e300, -1e300, -1e300};
+        for (size_t i = 0; i < xyz.size(); ++i) {
+            low[i % 3] = std::min(low[i % 3], (double)xyz[i]);
+            high[i % 3] = std::max(high[i % 3], (double)xyz[i]);
+        }
+        for (size_t c = 0; c < collider_ids.size(); ++c) {
+            drape_collider_def g;
+            if (drape_collider_get_geometry(sim.world, collider_ids[c], &g) != DRAPE_OK || g.shape == DRAPE_COLLIDER_PLANE)
+                continue;
+            double lo[3], hi[3];
+            collider_bounds(g, lo, hi);
+            for (int a = 0; a < 3; ++a) {
+                low[a] = std::min(low[a], lo[a]);
+                high[a] = std::max(high[a], hi[a]);
+            }
+        }
+        drape_real focus[3];
+        double radius = 0;
+        for (int a = 0; a < 3; ++a) {
+            focus[a] = (drape_real)((low[a] + high[a]) / 2);
+            radius += (high[a] - low[a]) * (high[a] - low[a]) / 4;
+        }
+        radius = std::sqrt(radius);
+        for (size_t c = 0; c < collider_ids.size(); ++c) {
+            drape_collider_def g;
+            drape_collider_get_geometry(sim.world, collider_ids[c], &g);
+            drape::irrlicht::ColliderOptions co;
+            co.color = collider_color(g.shape);
+            co.plane_half_size = (f32)(4 * radius);
+            for (int a = 0; a < 3; ++a) co.plane_focus[a] = focus[a];
+            drape_result made = DRAPE_OK;
+            drape::irrlicht::ColliderSceneNode* node =
+                drape::irrlicht::addColliderSceneNode(smgr, sim.world, collider_ids[c], co, 0, -1, &made);
+            if (node == 0) {
+                std::fprintf(stderr, "irrlicht_flag: collider %zu could not be attached: %s\n", c,
+                             drape_result_string(made));
+                device->drop();
+                return 3;
+            }
+            collider_nodes.push_back(node);
+            collider_start.push_back(node->getAbsolutePosition());
+        }
+        // The camera looks at the bounds' centre from o.view (drape's frame), far enough for the
+        // bounding sphere to fit the vertical field of view.
+        const core::vector3df target = drape::irrlicht::to_irrlicht(drape::irrlicht::convention(), focus);
+        core::vector3df view((f32)o.view[0], (f32)o.view[1], (f32)-o.view[2]);
+        view.normalize();
+        const f32 fov = core::PI / 2.5f; // Irrlicht's default
+        const f32 distance = (f32)(1.15 * radius / std::sin(fov / 2));
+        scene::ICameraSceneNode* camera = smgr->addCameraSceneNode(0, target + view * distance, target);
+        camera->setNearValue(0.1f * distance); // a depth range of 1:100 keeps the software z-buffers exact
+        camera->setFarValue(10 * distance);
+        // A directional light from above, over the camera's right shoulder.
+        const core::vector3df right = core::vector3df(0, 1, 0).crossProduct(-view).normalize();
+        const core::vector3df from = (view + right * 0.6f + core::vector3df(0, 1.2f, 0)).normalize();
+        scene::ILightSceneNode* light = smgr->addLightSceneNode(0, core::vector3df(0, 0, 0), video::SColorf(0.9f, 0.9f, 0.9f));
+        light->setLightType(video::ELT_DIRECTIONAL);
+        light->setRotation((-from).getHorizontalAngle());
+        light->getLightData().AmbientColor = video::SColorf(0.25f, 0.25f, 0.25f);
+    } else {
+        // The rest flag spans x 0..15 and y 0..10 at z 0; the wind blows it towards -z (Irrlicht).
+        scene::ICameraSceneNode* camera =
+            smgr->addCameraSceneNode(0, core::vector3df(12.0f, 5.5f, -17.0f), core::vector3df(5.0f, 1.5f, -2.5f));
+        camera->setFarValue(500.0f);
+        // The mast: the pinned border B2 (l = 0) runs up it from the origin to (0, 10, 0).
+        scene::IMesh* mast_mesh = smgr->getGeometryCreator()->createCylinderMesh(0.15f, 21.0f, 12, video::SColor(255, 128, 128, 128));
+        scene::IMeshSceneNode* mast = smgr->addMeshSceneNode(mast_mesh, 0, -1, core::vector3df(0.0f, -10.5f, 0.0f));
+        mast_mesh->drop();
+        mast->getMaterial(0).DiffuseColor = video::SColor(255, 128, 128, 128);
+        mast->getMaterial(0).AmbientColor = video::SColor(255, 128, 128, 128);
+        // A directional light: Burning's Video attenuates point lights in its own way.
+        scene::ILightSceneNode* light = smgr->addLightSceneNode(0, core::vector3df(0, 0, 0), video::SColorf(0.9f, 0.9f, 0.9f));
+        light->setLightType(video::ELT_DIRECTIONAL);
+        light->setRotation(core::vector3df(40.0f, -30.0f, 0.0f)); // shining down and away from the camera
+        // Ambient light on the light, not the scene: Burning's Video adds the scene's ambient
+        // without the material's colour, which would wash the cloth out to grey.
+        light->getLightData().AmbientColor = video::SColorf(0.2f, 0.2f, 0.2f);
+    }
 
     VertexCheck vertex_check;
     std::memset(&vertex_check, 0, sizeof vertex_check);
     check_vertices(flag->getCloth(), sim, &vertex_check);
+    ColliderCheck collider_check;
+    std::memset(&collider_check, 0, sizeof collider_check);
+    if (!collider_nodes.empty()) check_collider_nodes(collider_nodes, collider_start, &collider_check);
     long iteration = 0;
     long frames = 0;
     int failure = 0;
     while (iteration < o.iterations && device->run()) {
         for (int s = 0; s < o.steps_per_frame && iteration < o.iterations; ++s, ++iteration) {
+            // Colliders and pins with a "motion" take the pose of the time this step ends at.
+            const double end_time = (double)(iteration + 1) * (double)sim.time_step;
+            if (sim.scene.collider_count > 0 && drape_scene_move_colliders(&sim.scene, sim.world, end_time) != DRAPE_SCENE_OK) {
+                std::fprintf(stderr, "irrlicht_flag: step %ld: the colliders' motion was refused\n", iteration);
+                failure = 3;
+                break;
+            }
+            drape_scene_error motion_error;
+            if (sim.scene.moving_pin_count > 0 &&
+                drape_scene_apply_motion(&sim.scene, sim.world, sim.surface, end_time, &motion_error) != DRAPE_SCENE_OK) {
+                std::fprintf(stderr, "irrlicht_flag: step %ld: the pins' motion was refused\n", iteration);
+                failure = 3;
+                break;
+            }
             const drape_result r = drape_world_step(sim.world, sim.time_step);
             if (r != DRAPE_OK) {
                 std::fprintf(stderr, "irrlicht_flag: step %ld: %s\n", iteration, drape_result_string(r));
                 failure = 3;
                 break;
             }
+            if (!collider_ids.empty()) check_clearance(sim, collider_ids, &collider_check);
         }
         if (failure != 0) break;
+        for (size_t c = 0; c < collider_nodes.size(); ++c) {
+            const drape_result moved = collider_nodes[c]->update();
+            if (moved != DRAPE_OK) {
+                std::fprintf(stderr, "irrlicht_flag: collider %zu: %s\n", c, drape_result_string(moved));
+                failure = 3;
+            }
+        }
+        if (failure != 0) break;
+        if (!collider_nodes.empty()) check_collider_nodes(collider_nodes, collider_start, &collider_check);
         const drape_result u = flag->update();
         if (u != DRAPE_OK) {
             std::fprintf(stderr, "irrlicht_flag: update: %s\n", flag->getCloth().getLastMessage());
@@ -443,6 +837,7 @@ int main(int argc, char** argv)
     const scene::SMeshBuffer* mb = flag->getCloth().getMeshBuffer();
     const PixelCount pixels = count_pixels(saved, projected_box(smgr, mb, saved->getDimension().Width,
                                                                 saved->getDimension().Height));
+    const std::vector<ColliderPixels> collider_pixels = count_collider_pixels(saved, smgr, collider_nodes);
     saved->drop();
 
     const double coverage = pixels.box_area > 0 ? (double)pixels.inside / pixels.box_area : 0.0;
@@ -469,10 +864,41 @@ int main(int argc, char** argv)
                 o.screenshot_path, screenshot_ok ? "ok" : "FAILED", pixels.box.UpperLeftCorner.X,
                 pixels.box.UpperLeftCorner.Y, pixels.box.LowerRightCorner.X, pixels.box.LowerRightCorner.Y,
                 pixels.inside, pixels.box_area, 100 * coverage, 100 * min_bbox_coverage, pixels.outside);
-    const int passed = (vertices_ok ? 1 : 0) + (culling_ok ? 1 : 0) + (screenshot_ok ? 1 : 0);
-    std::printf("irrlicht_flag: %d passed, %d failed\n", passed, 3 - passed);
+    int passed = (vertices_ok ? 1 : 0) + (culling_ok ? 1 : 0) + (screenshot_ok ? 1 : 0);
+    int checks = 3;
+    if (!collider_nodes.empty()) {
+        const double required = clearance_factor * (double)sim.thickness;
+        const bool clearance_ok = collider_check.steps_checked == iteration && collider_check.min_clearance >= required;
+        const bool poses_ok = collider_check.frames_checked == frames + 1 && collider_check.max_pose_error <= pose_tolerance &&
+                              collider_check.max_extent_shortfall <= extent_tolerance;
+        bool colliders_seen = true;
+        for (size_t c = 0; c < collider_pixels.size(); ++c) {
+            if (collider_pixels[c].inside < min_collider_pixels || collider_pixels[c].outside > 0) colliders_seen = false;
+        }
+        std::printf("  check clearance: %s (after each of %ld steps, every node against %zu colliders: smallest signed "
+                    "distance %.4f m (to a %s) >= 0.9 x thickness = %.4f m)\n",
+                    clearance_ok ? "ok" : "FAILED", collider_check.steps_checked, collider_ids.size(),
+                    collider_check.min_clearance, shape_name(collider_check.closest_shape), required);
+        std::printf("  check collider nodes: %s (over %ld frames, z mirrored back: vertices outside their collider by at "
+                    "most %.3g m <= %.0e, extent short by at most %.2g%% <= %.0f%%; the nodes moved up to %.3f m)\n",
+                    poses_ok ? "ok" : "FAILED", collider_check.frames_checked, collider_check.max_pose_error,
+                    pose_tolerance, 100 * collider_check.max_extent_shortfall, 100 * extent_tolerance,
+                    collider_check.max_travel);
+        std::printf("  check collider pixels: %s (", colliders_seen ? "ok" : "FAILED");
+        for (size_t c = 0; c < collider_pixels.size(); ++c) {
+            const ColliderPixels& cp = collider_pixels[c];
+            std::printf("%s%s [%d,%d]-[%d,%d]: %u of %u pixels its colour >= %u", c > 0 ? "; " : "", shape_name(cp.shape),
+                        cp.box.UpperLeftCorner.X, cp.box.UpperLeftCorner.Y, cp.box.LowerRightCorner.X,
+                        cp.box.LowerRightCorner.Y, cp.inside, cp.box_area, min_collider_pixels);
+            if (cp.shape != DRAPE_COLLIDER_PLANE) std::printf(", %u outside", cp.outside);
+        }
+        std::printf(")\n");
+        passed += (clearance_ok ? 1 : 0) + (poses_ok ? 1 : 0) + (colliders_seen ? 1 : 0);
+        checks += 3;
+    }
+    std::printf("irrlicht_flag: %d passed, %d failed\n", passed, checks - passed);
     device->drop();
     drape_world_destroy(sim.world);
     std::free(sim.memory);
-    return passed == 3 ? 0 : 4;
+    return passed == checks ? 0 : 4;
 }
