@@ -2,13 +2,17 @@
 #   make engine-test   installs libirrlicht-dev, xvfb and xauth with apt-get when missing, builds
 #                      samples/irrlicht_flag with g++ against Debian's Irrlicht and runs it under
 #                      xvfb-run; the program checks the mesh buffer against the surface, Irrlicht's
-#                      culling against the winding, and the screenshot against the projected cloth.
+#                      culling against the winding, and the screenshot against the projected cloth;
+#                      then samples/scenes/cape.json, whose colliders it draws and checks as well.
 # The C++ files are not in adapters/*/*.c, so the C libraries never depend on Irrlicht.
 
 IRR_CXX        ?= g++
 IRR_BUILD      := $(BUILD)/irrlicht
 IRR_ITERATIONS ?= 1500
 IRR_DRIVERS    ?= burnings software
+IRR_COLLIDER_SCENE      ?= samples/scenes/cape.json
+IRR_COLLIDER_ITERATIONS ?= 3000
+IRR_COLLIDER_TRAVEL     ?= 0.1
 # Debian's libirrlicht-dev ships no pkg-config file; use one where a system has it.
 IRR_CFLAGS      = $(shell pkg-config --cflags irrlicht 2>/dev/null || echo -isystem /usr/include/irrlicht)
 IRR_LIBS        = $(shell pkg-config --libs irrlicht 2>/dev/null || echo -lIrrlicht)
@@ -49,10 +53,19 @@ irrlicht-flag: $(IRR_BUILD)/irrlicht_flag
 
 # Burning's Video (lit, Gouraud) writes the screenshot the README shows; the plain software
 # driver runs the same checks.
+# Then the collider scene (the cape on a capsule body that leans back by 0.12 m): every collider
+# drawn by Irrlicht's nodes and followed every frame, with the collider checks.
 engine-test: $(IRR_BUILD)/irrlicht_flag
 	@for driver in $(IRR_DRIVERS); do \
 	  shot=$(IRR_BUILD)/irrlicht_flag_$$driver.png; rm -f $$shot; \
 	  echo "engine-test: $(IRR_ITERATIONS) iterations of samples/scenes/flag_wind.json, Irrlicht driver $$driver, under xvfb-run"; \
 	  timeout 100 xvfb-run -a -s "-screen 0 1024x768x24" $(IRR_BUILD)/irrlicht_flag samples/scenes/flag_wind.json \
 	    --iterations $(IRR_ITERATIONS) --driver $$driver --screenshot $$shot || exit 1; \
+	done
+	@for driver in $(IRR_DRIVERS); do \
+	  shot=$(IRR_BUILD)/irrlicht_collider_$$driver.png; rm -f $$shot; \
+	  echo "engine-test: $(IRR_COLLIDER_ITERATIONS) iterations of $(IRR_COLLIDER_SCENE), Irrlicht driver $$driver, under xvfb-run"; \
+	  timeout 100 xvfb-run -a -s "-screen 0 1024x768x24" $(IRR_BUILD)/irrlicht_flag $(IRR_COLLIDER_SCENE) \
+	    --iterations $(IRR_COLLIDER_ITERATIONS) --min-travel $(IRR_COLLIDER_TRAVEL) --driver $$driver \
+	    --screenshot $$shot || exit 1; \
 	done

@@ -1,5 +1,6 @@
-/* irrlicht_flag: the flag in wind (samples/scenes/flag_wind.json) drawn by Irrlicht's software
- * renderer through the drape Irrlicht adapter, with the checks `make engine-test` relies on:
+/* irrlicht_flag: the flag in wind (samples/scenes/flag_wind.json), or another scene, drawn by
+ * Irrlicht's software renderer through the drape Irrlicht adapter, with the checks
+ * `make engine-test` relies on:
  *   1. every frame, each vertex of the mesh buffer equals its node's drape position mirrored
  *      in z, Irrlicht being left-handed (tolerance 1e-5); normals are unit, UVs and colours as
  *      specified, and the front triangles wind clockwise about the normals (Irrlicht's fronts);
@@ -8,6 +9,19 @@
  *   3. the screenshot written to disk, read back, shows the cloth: a large share of the pixels
  *      in the box its vertices project into are cloth-red, and almost none outside the box are
  *      (the sky and the mast are not red).
+ * A scene with colliders (environment.colliders, e.g. samples/scenes/cape.json) is drawn with
+ * every collider as Irrlicht nodes (drape::irrlicht::ColliderSceneNode, posed every frame from
+ * drape_collider_get_geometry; keyframed colliders and pins move through drape_scene_move_colliders
+ * and drape_scene_apply_motion), the camera framing cloth and colliders from --view, and three
+ * more checks:
+ *   4. after every step, every node is at least 0.9 x the material's thickness outside every
+ *      collider (signed distances written out here from the shapes' definitions);
+ *   5. every frame, each vertex of the collider nodes, through the node's absolute transformation
+ *      and mirrored back in z, lies on or inside the collider's current geometry read from drape,
+ *      the vertices reach the collider's extent, and the nodes travel at least --min-travel;
+ *   6. in the screenshot each collider's colour (sphere gold, capsule blue, box green, plane grey)
+ *      fills part of the box the collider projects into and, but for planes, appears nowhere
+ *      outside the boxes of the colliders of its shape.
  * Exit codes: 0 all checks passed; 1 usage, I/O or device error; 2 scene file error;
  * 3 simulation failure; 4 a check failed. MIT licence: see LICENSE. */
 #include "drape_irrlicht.h"
@@ -49,6 +63,7 @@ struct Options {
     u32 height;
     video::E_DRIVER_TYPE driver;
     double view[3]; // scenes with colliders: the direction the camera looks from, in drape's frame
+    double min_travel; // scenes with colliders: the collider nodes must move at least this far, m
 };
 
 struct Simulation {
@@ -88,7 +103,8 @@ void usage()
 {
     std::fprintf(stderr,
                  "usage: irrlicht_flag [SCENE.json] --screenshot FILE [--iterations N] [--steps-per-frame N]\n"
-                 "                     [--size WIDTHxHEIGHT] [--driver burnings|software] [--view DX,DY,DZ]\n");
+                 "                     [--size WIDTHxHEIGHT] [--driver burnings|software] [--view DX,DY,DZ]\n"
+                 "                     [--min-travel METRES]\n");
 }
 
 bool parse_options(int argc, char** argv, Options* o)
@@ -103,6 +119,7 @@ bool parse_options(int argc, char** argv, Options* o)
     o->view[0] = 0.9; // from the right (+x), behind (-z) and above
     o->view[1] = 0.3;
     o->view[2] = -0.45;
+    o->min_travel = 0;
     for (int i = 1; i < argc; ++i) {
         const char* a = argv[i];
         const bool has_value = i + 1 < argc;
@@ -129,6 +146,9 @@ bool parse_options(int argc, char** argv, Options* o)
             if (std::sscanf(argv[++i], "%lf,%lf,%lf", &v[0], &v[1], &v[2]) != 3 ||
                 !(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > 1e-12))
                 return false;
+        } else if (std::strcmp(a, "--min-travel") == 0 && has_value) {
+            o->min_travel = std::strtod(argv[++i], 0);
+            if (!(o->min_travel >= 0)) return false;
         } else if (a[0] != '-') {
             o->scene_path = a;
         } else {
@@ -507,12 +527,18 @@ void check_clearance(const Simulation& sim, const std::vector<drape_collider_id>
 
 /// Check 5, every frame: every vertex of each collider's Irrlicht nodes, taken through the node's
 /// absolute transformation and mirrored back into drape's frame, lies on or inside the collider's
-/// current geometry (read from drape), and the vertices reach its extent along each axis.
-void check_collider_nodes(const std::vector<drape::irrlicht::ColliderSceneNode*>& nodes,
+/// current geometry (read from drape), and the vertices reach its extent along each axis. Also
+/// records how far the nodes travelled (--min-travel asks for motion).
+void check_collider_nodes(const Simulation& sim, const std::vector<drape_collider_id>& ids,
+                          const std::vector<drape::irrlicht::ColliderSceneNode*>& nodes,
                           const std::vector<core::vector3df>& start, ColliderCheck* check)
 {
     for (size_t c = 0; c < nodes.size(); ++c) {
-        const drape_collider_def& g = nodes[c]->getGeometry();
+        drape_collider_def g; // read from drape here, not from the node
+        if (drape_collider_get_geometry(sim.world, ids[c], &g) != DRAPE_OK) {
+            check->max_pose_error = 1e30;
+            continue;
+        }
         double low[3] = {1e300, 1e300, 1e300}, high[3] = {-1e300, -1e300, -1e300};
         const core::array<scene::IMeshSceneNode*>& parts = nodes[c]->getParts();
         for (u32 k = 0; k < parts.size(); ++k) {
@@ -766,7 +792,7 @@ int main(int argc, char** argv)
     check_vertices(flag->getCloth(), sim, &vertex_check);
     ColliderCheck collider_check;
     std::memset(&collider_check, 0, sizeof collider_check);
-    if (!collider_nodes.empty()) check_collider_nodes(collider_nodes, collider_start, &collider_check);
+    if (!collider_nodes.empty()) check_collider_nodes(sim, collider_ids, collider_nodes, collider_start, &collider_check);
     long iteration = 0;
     long frames = 0;
     int failure = 0;
@@ -803,7 +829,7 @@ int main(int argc, char** argv)
             }
         }
         if (failure != 0) break;
-        if (!collider_nodes.empty()) check_collider_nodes(collider_nodes, collider_start, &collider_check);
+        if (!collider_nodes.empty()) check_collider_nodes(sim, collider_ids, collider_nodes, collider_start, &collider_check);
         const drape_result u = flag->update();
         if (u != DRAPE_OK) {
             std::fprintf(stderr, "irrlicht_flag: update: %s\n", flag->getCloth().getLastMessage());
@@ -870,20 +896,21 @@ int main(int argc, char** argv)
         const double required = clearance_factor * (double)sim.thickness;
         const bool clearance_ok = collider_check.steps_checked == iteration && collider_check.min_clearance >= required;
         const bool poses_ok = collider_check.frames_checked == frames + 1 && collider_check.max_pose_error <= pose_tolerance &&
-                              collider_check.max_extent_shortfall <= extent_tolerance;
+                              collider_check.max_extent_shortfall <= extent_tolerance &&
+                              collider_check.max_travel >= o.min_travel;
         bool colliders_seen = true;
         for (size_t c = 0; c < collider_pixels.size(); ++c) {
             if (collider_pixels[c].inside < min_collider_pixels || collider_pixels[c].outside > 0) colliders_seen = false;
         }
         std::printf("  check clearance: %s (after each of %ld steps, every node against %zu colliders: smallest signed "
-                    "distance %.4f m (to a %s) >= 0.9 x thickness = %.4f m)\n",
+                    "distance %.4f m (to a %s) >= %.1f x thickness = %.4f m)\n",
                     clearance_ok ? "ok" : "FAILED", collider_check.steps_checked, collider_ids.size(),
-                    collider_check.min_clearance, shape_name(collider_check.closest_shape), required);
+                    collider_check.min_clearance, shape_name(collider_check.closest_shape), clearance_factor, required);
         std::printf("  check collider nodes: %s (over %ld frames, z mirrored back: vertices outside their collider by at "
-                    "most %.3g m <= %.0e, extent short by at most %.2g%% <= %.0f%%; the nodes moved up to %.3f m)\n",
+                    "most %.3g m <= %.0e, extent short by at most %.2g%% <= %.0f%%; the nodes moved up to %.3f m >= %.3f m)\n",
                     poses_ok ? "ok" : "FAILED", collider_check.frames_checked, collider_check.max_pose_error,
                     pose_tolerance, 100 * collider_check.max_extent_shortfall, 100 * extent_tolerance,
-                    collider_check.max_travel);
+                    collider_check.max_travel, o.min_travel);
         std::printf("  check collider pixels: %s (", colliders_seen ? "ok" : "FAILED");
         for (size_t c = 0; c < collider_pixels.size(); ++c) {
             const ColliderPixels& cp = collider_pixels[c];
