@@ -10,9 +10,8 @@
  * expressions are evaluated in their own type (FLT_EVAL_METHOD == 0: x86-64, i386 with SSE2,
  * aarch64); on x87 the comparison is skipped with a message, the run-against-run checks stay.
  * DRAPE_GOLDEN_PRINT=1 prints the actual digests as the C table to paste into the suite.
- * DRAPE_GOLDEN_THREADS=0 leaves out the runs with the pool (tests/dist/check_targets.sh sets it
- * under qemu-user, where the pool's spinning threads crawl); the recorded digests and the two
- * kernel copies are still checked there. */
+ * DRAPE_TEST_THREADS=0 leaves out the runs with the pool (test_threads_wanted in tests/support.h);
+ * the recorded digests and the two kernel copies are still checked there. */
 #ifndef DRAPE_TEST_GOLDEN_H
 #define DRAPE_TEST_GOLDEN_H
 
@@ -180,8 +179,7 @@ static void golden_scene_test(golden_suite* suite, int index)
     /* The same build, every way of running it: 1 (no callbacks), 2 and 4 threads, both kernel copies. */
     const int32_t threads[] = {-1, 1, 3};
     const int32_t vectors[] = {DRAPE_VECTORS_AUTO, DRAPE_VECTORS_BASELINE};
-    const char* with_threads = getenv("DRAPE_GOLDEN_THREADS");
-    const size_t thread_cases = with_threads != NULL && strcmp(with_threads, "0") == 0 ? 1 : 3;
+    const size_t thread_cases = test_threads_wanted() ? 3 : 1;
     for (size_t t = 0; t < thread_cases; ++t) {
         for (size_t v = 0; v < sizeof vectors / sizeof vectors[0]; ++v) {
             if (t == 0 && v == 0) continue;
@@ -210,7 +208,7 @@ static void golden_scene_test(golden_suite* suite, int index)
                entry->scene, suite->build, (long long)enqueued[0], (long long)enqueued[1], (int)most_items,
                avx2_auto ? "AVX2" : "AUTO (the baseline: no AVX2 here)");
     } else {
-        printf("  %s (%s): %s; DRAPE_GOLDEN_THREADS=0: the runs with threads left out\n", entry->scene,
+        printf("  %s (%s): %s; DRAPE_TEST_THREADS=0: the runs with threads left out\n", entry->scene,
                suite->build, avx2_auto ? "AVX2 and baseline kernels agree" : "no AVX2 here: one kernel copy");
     }
 #if GOLDEN_EXACT

@@ -10,6 +10,15 @@
 #include <stdlib.h>
 #include <string.h>
 
+/// 0 when DRAPE_TEST_THREADS=0 asks the suites to leave out their runs with the thread pool
+/// (tests/dist/check_targets.sh sets it under qemu-user, where the pool's spinning threads crawl:
+/// one such test took minutes there); else 1. The runs without threads are checked either way.
+static inline int test_threads_wanted(void)
+{
+    const char* value = getenv("DRAPE_TEST_THREADS");
+    return !(value != NULL && strcmp(value, "0") == 0);
+}
+
 /// A world and the block it lives in.
 typedef struct test_world {
     drape_world* world;

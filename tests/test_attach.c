@@ -641,7 +641,12 @@ static uint64_t tether_digest(int32_t threads, int32_t integrator)
 static void tethers_are_bit_identical_across_threads(void** state)
 {
     (void)state;
-    for (int integrator = DRAPE_INTEGRATOR_EULER; integrator <= DRAPE_INTEGRATOR_VERLET; ++integrator) {
+    if (!test_threads_wanted()) {
+        printf("  DRAPE_TEST_THREADS=0: the runs with the thread pool left out\n");
+        skip();
+    }
+    for (int integrator = DRAPE_INTEGRATOR_EULER; integrator <= DRAPE_INTEGRATOR_IMPLICIT; ++integrator) {
+        if (integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT) continue; /* one whole-surface solve: no bands to split */
         const uint64_t alone = tether_digest(-1, integrator);
         for (int32_t threads = 1; threads <= 4; threads *= 2) assert_true(tether_digest(threads, integrator) == alone);
     }

@@ -365,6 +365,10 @@ static void far_collider_changes_nothing(void** state)
 static void contact_is_deterministic_across_threads(void** state)
 {
     (void)state;
+    if (!test_threads_wanted()) {
+        printf("  DRAPE_TEST_THREADS=0: the runs with the thread pool left out\n");
+        skip();
+    }
     static drape_real result[2][3 * 40 * 70];
     for (int run = 0; run < 2; ++run) {
         drape_task_pool* pool = NULL;

@@ -299,6 +299,10 @@ static uint64_t implicit_digest(int32_t threads)
 static void threads_give_bit_identical_results(void** state)
 {
     (void)state;
+    if (!test_threads_wanted()) {
+        printf("  DRAPE_TEST_THREADS=0: the runs with the thread pool left out\n");
+        skip();
+    }
     const uint64_t serial = implicit_digest(-1);
     assert_true(implicit_digest(0) == serial);
     assert_true(implicit_digest(1) == serial);

@@ -12,8 +12,10 @@
 # test_stability, test_dynamics and test_threads are skipped there (10-25 s, 2 s and 1 s
 # natively, ten times that emulated; threads crawl under qemu-user), and test_asserts (its forked
 # children's traps did not come back under qemu-aarch64): SKIP_EMULATED= runs them.
-# test_golden runs everywhere (its recorded digests are the cross-target check); emulated, it gets
-# DRAPE_GOLDEN_THREADS=0 and leaves out its runs with the thread pool (about 15 s each suite).
+# test_golden runs everywhere (its recorded digests are the cross-target check). Emulated, every
+# suite gets DRAPE_TEST_THREADS=0 and leaves out its runs with the thread pool (tests/support.h):
+# under qemu-user one such test (test_attach's tethers across 1, 2 and 4 threads) ran for more than
+# five minutes, and CI's 90-minute limit ran out in this step.
 # KNOWN_FAILURES lists target:suite:test cases whose failure is explained in
 # tests/dist/PORTABILITY.md; they are reported, and the suite counts as passed.
 #   TARGETS="i386 aarch64" PARALLEL=1 BUILD=build sh tests/dist/check_targets.sh   (from the repository root)
@@ -97,7 +99,7 @@ for target in $targets; do
   for s in $suites; do
     [ "$with_suites" = 1 ] || break
     if [ -n "$runner" ] && echo " $skip_emulated " | grep -q " $s "; then skipped="$skipped $s"; continue; fi
-    if DRAPE_BUILD="$run_dir" DRAPE_GOLDEN_THREADS=${runner:+0} $runner "$out/tests/$s" > "$out/tests/$s.log" 2>&1; then
+    if DRAPE_BUILD="$run_dir" DRAPE_TEST_THREADS=${runner:+0} $runner "$out/tests/$s" > "$out/tests/$s.log" 2>&1; then
       suite_pass=$((suite_pass + 1))
       continue
     fi
