@@ -1,15 +1,17 @@
 /* What accuracy costs at game rates (issue 15, item 6): drape's integrators at the steps a game
  * would use, against Bullet's btSoftBody in the same run when libbullet-dev is installed.
  *
- *   bench_frame_rate [--quick] [--runs N] [--seconds S] [--svg FILE] [--only TEXT]
+ *   bench_frame_rate [--quick] [--runs N] [--seconds S] [--svg FILE] [--only TEXT] [--configs TEXT]
+ *                    [--newton-tolerance T] [--solver-tolerance T] [--newton-iterations N] [--solver-iterations N]
  *
- * (--only runs the scenes whose name contains TEXT.)
+ * (--only runs the scenes whose name contains TEXT, --configs the drape rows whose name contains
+ * TEXT besides the reference; the implicit settings replace those of every implicit row.)
  *
  * Scenes: the hanging square (1.5 m, density 0.2, metric 1000, curvature 0.001, undamped) hung
  * from the two corners of one edge and released horizontal, so that it swings down, at 32 x 32,
  * 64 x 64 and 100 x 100; and the 48 x 48 cape (1 x 1.2 m, the same material) hanging from its top
- * row. The cape's shoulder is static for now: cape_shoulder_offset() is the hook where the moving
- * pins of issue 15 item 3 will move it. Per configuration, over S simulated seconds (default 2):
+ * row, which a walking shoulder carries (samples/scenes/cape_walk.json's keys: drape through
+ * drape_surface_set_pin_targets, Bullet by moving its massless top row). Per configuration, over S simulated seconds (default 2):
  * CPU ms per simulated second (median of N runs), mean and 99th-percentile edge strain
  * |length / rest - 1| over the grid edges, sampled at 10 Hz; energy drift (total energy at the
  * end minus at the start, over the gravity swing M g side / 2; drape only); and the swing: the
@@ -407,15 +409,19 @@ int main(int argc, char** argv)
         }
         fflush(stdout);
     }
-    /* Ratios the issue asks for: drape implicit against Bullet with 10 iterations, same scene. */
+    /* Ratios the issues ask for: drape implicit, without and with tethers, against Bullet with 10
+     * iterations, same scene, same run. */
     for (const Scene& sc : scenes) {
-        double implicit = 0, bullet10 = 0;
+        double implicit = 0, tethered = 0, bullet10 = 0;
         for (const Row& r : rows) {
             if (r.scene != sc.name) continue;
             if (r.config == "drape implicit, 1 step a frame") implicit = r.ms_per_s;
+            if (r.config == "drape implicit, tethers") tethered = r.ms_per_s;
             if (r.config.find("10 iterations") != std::string::npos) bullet10 = r.ms_per_s;
         }
-        if (bullet10 > 0) printf("%-16s implicit / Bullet (10 iterations) cost: %.2f\n", sc.name, implicit / bullet10);
+        if (bullet10 > 0 && implicit > 0) printf("%-16s implicit / Bullet (10 iterations) cost: %.2f\n", sc.name, implicit / bullet10);
+        if (bullet10 > 0 && tethered > 0)
+            printf("%-16s implicit with tethers / Bullet (10 iterations) cost: %.2f\n", sc.name, tethered / bullet10);
     }
     if (svg) {
         /* Cost (log x) against mean strain (log y), one marker per configuration and scene. */
