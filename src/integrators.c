@@ -2,7 +2,8 @@
  * then the update of the chosen scheme, the contact with colliders (src/contact.h: a projection
  * and velocity filter on the updated nodes, whatever the scheme), then pins again so held nodes
  * end exactly in place (moving pins at their path's point for the substep, src/effects.h), then
- * the tethers' limit (src/tethers.h). */
+ * the tethers' limit (src/tethers.h). Between substeps, and after the accepted step, the
+ * self-collision pass of a surface that asks for it (src/self_collision.h). */
 #include "integrators.h"
 
 #include "check.h"
@@ -11,6 +12,7 @@
 #include "local_frame.h"
 #include "implicit.h"
 #include "model.h"
+#include "self_collision.h"
 #include "semi_implicit.h"
 #include "stability.h"
 #include "tethers.h"
@@ -295,6 +297,11 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
     work.path.inv_dt = 1 / dt;
     work.path.substep_time = h;
     work.path.first_pass = 0;
+    /* Self-collision also between substeps, often enough that nothing moves more than a fraction
+     * of the distance between two passes (the last pass follows the accepted step). */
+    const int32_t self_every =
+        (effects & EFFECT_SELF_COLLISION) ? drape_self_collision_interval(world, s, h, substeps) : substeps;
+    s->self_passes = 0;
     if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) {
         /* Backward Euler (src/implicit.c): the same phases, the update replaced by a Newton solve. */
         for (int32_t step = 0; step < substeps; ++step) {
@@ -326,6 +333,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
              * limit (src/tethers.h's hook for this scheme). */
             if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count, &work.path);
             if (tethered) s->tether_work[0] += drape_tethers_project(s, 0, s->count, h);
+            if (step + 1 < substeps && (step + 1) % self_every == 0) drape_self_collision_step(world, s, 0);
         }
         drape_integrator_run_bands(world, s, parallel, check_task, &work);
         return internal;
@@ -373,6 +381,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
             if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count, &work.path);
             if (tethered) s->tether_work[0] += drape_tethers_project(s, 0, s->count, h);
         }
+        if (step + 1 < substeps && (step + 1) % self_every == 0) drape_self_collision_step(world, s, 0);
     }
     if (whole) drape_integrator_run_bands(world, s, parallel, check_task, &work);
     return internal;
@@ -482,6 +491,8 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
         s->boost_substeps = substeps;
         s->boost_steps_left = GUARD_BOOST_STEPS;
     }
+    /* After the accepted step, whatever the scheme (src/self_collision.h): backup still holds its start. */
+    if (effects & EFFECT_SELF_COLLISION) drape_self_collision_step(world, s, 1);
     s->last_substeps = substeps;
     s->needed_substeps = 0;
     if (s->pins_moving) drape_effects_pins_arrived(world, s);

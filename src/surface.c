@@ -111,6 +111,7 @@ static drape_message surface_def_problem(const drape_surface_def* def)
         return DRAPE_MESSAGE_SUBSTEPS;
     if (def->max_substeps < 1 || def->max_substeps > 100000) return DRAPE_MESSAGE_MAX_SUBSTEPS;
     if (def->tethers != 0 && def->tethers != 1) return DRAPE_MESSAGE_SURFACE_TETHERS;
+    if (def->self_collision != 0 && def->self_collision != 1) return DRAPE_MESSAGE_SELF_COLLISION;
     if (!real_is_finite(def->max_speed) || def->max_speed < 0) return DRAPE_MESSAGE_MAX_SPEED;
     if (!real_is_finite(def->sleep_speed) || def->sleep_speed < 0) return DRAPE_MESSAGE_SLEEP_SPEED;
     const double h1 = (double)def->size[0] / (def->resolution[0] - 1), h2 = (double)def->size[1] / (def->resolution[1] - 1);
@@ -365,6 +366,8 @@ drape_result drape_surface_get_info(const drape_world* world, drape_surface_id s
     info->needed_substeps = s->needed_substeps;
     info->solver_iterations_total = s->solver_iterations_total;
     info->tethered_nodes = s->tethered_nodes;
+    info->self_contacts = s->self_contacts;
+    info->self_rollbacks = s->self_rollbacks;
     info->rejected_steps = s->rejected_steps;
     info->failed_steps = s->failed_steps;
     info->asleep = s->asleep;

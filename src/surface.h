@@ -30,6 +30,12 @@
  *   implicit substep fx fy fz hold the internal force of the last gather (and, between
  *   drape_implicit_begin and _finish, the custom effect's forces); nx ny nz keep the normals at t
  *   (the fluid's), since the Newton passes do not store normals.
+ * - self: the self-collision pass (src/self_collision.c), between substeps and after the accepted
+ *   step, borrows arrays that are free then: stress arrays (p1, p2, q11, q12, q22: the patch and cell
+ *   boxes, the nodes' weights, the contact flags; see surface_self_scratch) and the solver arrays (the
+ *   pair list). So a self-colliding surface takes no byte more than any other and
+ *   drape_layout_bytes needs no term for it. The pass also reads backup[0..2] as the positions at
+ *   the start of the step.
  * - band_scratch: per band, 9 m reals. During the gather pass, its three vector rows; after
  *   drape_guard_sum_band, the band's guard sums (past the first row); the getters that run a
  *   stress pass between steps (normals, energy) use it as the stress pass's scratch. */
@@ -49,7 +55,8 @@ enum surface_effect {
     EFFECT_FORCES = 1u << 5,
     EFFECT_CUSTOM = 1u << 6,
     EFFECT_CONTACT = 1u << 7, ///< the world has colliders (src/contact.h)
-    EFFECT_TETHERS = 1u << 8  ///< def.tethers and at least one pin
+    EFFECT_TETHERS = 1u << 8, ///< def.tethers and at least one pin
+    EFFECT_SELF_COLLISION = 1u << 9 ///< def.self_collision: the passes between substeps and after the step (src/self_collision.h)
 };
 
 /// Material coefficients as the kernels use them: dW/deps and dW/dkappa per component.
@@ -62,6 +69,19 @@ typedef struct surface_coefficients {
 typedef struct surface_stress {
     drape_real *p1[3], *p2[3], *q11[3], *q12[3], *q22[3];
 } surface_stress;
+
+/// Scratch of the self-collision pass: aliases of stress and solver arrays (see the phase list above).
+typedef struct surface_self_scratch {
+    drape_real* box[6]; ///< per cell [k, l]: min x y z, max x y z of its quad's nodes over the step
+    drape_real* weight; ///< per node: inverse mass, 0 for a held (pinned) node
+    int32_t* bucket;    ///< per cell: its spatial-hash bucket
+    int32_t* order;     ///< the cells sorted by bucket (stable: by index within a bucket)
+    int32_t* start;     ///< per bucket, and one past the last: its first entry in order
+    int32_t* flag;      ///< per cell: 1 if it took part in a contact this step
+    int32_t* cube[3];   ///< per cell: the hash cube of its box's lower corner
+    drape_real* sorted_box[6]; ///< box, in the order of order (so that a bucket's entries are read in a row)
+    int32_t* sorted_cube[3];   ///< cube, in the order of order
+} surface_self_scratch;
 
 typedef struct surface {
     int32_t m, n, count;
@@ -100,6 +120,10 @@ typedef struct surface {
     constraint_list pins, forces; ///< records in the world's constraint store (src/constraints.h)
     void* user_data;
     double origin[3];            ///< world position of the surface's local frame (see surface_to_local)
+    int32_t self_collision;      ///< def.self_collision
+    drape_real self_distance;    ///< self-collision distance: min(thickness, half the smaller spacing)
+    int32_t self_contacts, self_rollbacks; ///< of the last step (drape_surface_info)
+    int32_t self_passes;         ///< self-collision passes between the substeps of the current step
 
     /* per node */
     drape_real *x, *y, *z;       ///< positions r
@@ -111,6 +135,7 @@ typedef struct surface {
     drape_real *nx, *ny, *nz;    ///< unit normals of the last force evaluation (0 where degenerate)
     drape_real *inv_mass;
     surface_stress stress;
+    surface_self_scratch self;   ///< aliases of stress and solver arrays, for the self-collision pass
     drape_real* backup[9];       ///< x y z, v, previous r at the start of the step (the guard's)
     drape_real* solver[9];       ///< semi-implicit CG: dv, residual, search direction (x y z each); the stress
                                  ///< arrays hold its frozen coefficients between the gather and the next stress pass

@@ -77,6 +77,21 @@ void drape_layout_arrays(surface* s)
         TAKE(s->stress.p1[a], node); TAKE(s->stress.p2[a], node);
         TAKE(s->stress.q11[a], node); TAKE(s->stress.q12[a], node); TAKE(s->stress.q22[a], node);
     }
+    /* The self-collision pass's scratch: stress and solver arrays, free between substeps (src/surface.h). */
+    for (int a = 0; a < 3; ++a) {
+        s->self.box[a] = s->stress.p1[a];
+        s->self.box[3 + a] = s->stress.p2[a];
+    }
+    s->self.weight = s->stress.q11[0];
+    s->self.bucket = (int32_t*)(void*)s->stress.q11[1];
+    s->self.order = (int32_t*)(void*)s->stress.q11[2];
+    s->self.start = (int32_t*)(void*)s->stress.q12[0];
+    s->self.flag = (int32_t*)(void*)s->stress.q12[1];
+    s->self.cube[0] = (int32_t*)(void*)s->stress.q12[2];
+    s->self.cube[1] = (int32_t*)(void*)s->stress.q22[0];
+    s->self.cube[2] = (int32_t*)(void*)s->stress.q22[1];
+    for (int a = 0; a < 6; ++a) s->self.sorted_box[a] = s->solver[a];
+    for (int a = 0; a < 3; ++a) s->self.sorted_cube[a] = (int32_t*)(void*)s->solver[6 + a];
     s->band_count = band_count_of(s->n);
     TAKE(s->band_scratch, array_bytes(9 * s->m * s->band_count));
     TAKE(s->area1, column); TAKE(s->w1, column); TAKE(s->w11, column);
@@ -112,6 +127,7 @@ void drape_layout_update_effects(surface* s)
     if (s->forces.count > 0) e |= EFFECT_FORCES;
     if (s->effect) e |= EFFECT_CUSTOM;
     if (s->tethers && s->pins.count > 0) e |= EFFECT_TETHERS;
+    if (s->self_collision) e |= EFFECT_SELF_COLLISION;
     s->effects_own = e;
 }
 
@@ -139,6 +155,14 @@ void drape_layout_init(surface* s, const drape_surface_def* def)
     s->h2 = def->size[1] / (drape_real)(n - 1);
     s->inv_h1 = 1 / s->h1;
     s->inv_h2 = 1 / s->h2;
+    /* Layers keep thickness apart, but never more than half the smaller spacing: the pass skips
+     * the triangles around a node's grid neighbours, and every other one is at least about one
+     * spacing away in the rest state, so a flat sheet at rest never pushes itself. */
+    s->self_collision = def->self_collision;
+    {
+        const drape_real half = (s->h1 < s->h2 ? s->h1 : s->h2) / 2;
+        s->self_distance = def->material.thickness < half ? def->material.thickness : half;
+    }
     for (int a = 0; a < 3; ++a) {
         const drape_real twice = a == 1 ? 2 : 1; /* W counts the 12 entry twice */
         s->coefficients.phi[a] = twice * def->material.metric[a];

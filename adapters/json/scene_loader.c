@@ -1193,13 +1193,14 @@ static drape_scene_result read_boolean(loader* L, int32_t index, int32_t* out) {
 static drape_scene_result read_simulation(loader* L, int32_t index) {
     static const char* const names[] = {"integrator", "time_step", "iterations", "frame_every", "substeps",
                                         "boundary",   "pins",      "forces",     "solver_tolerance",
-                                        "solver_iterations", "newton_tolerance", "newton_iterations", "tethers"};
+                                        "solver_iterations", "newton_tolerance", "newton_iterations", "tethers",
+                                        "self_collision"};
     static const char* const boundaries[] = {"inward", "zeroed"};
     drape_surface_def* def = &L->scene->surface_def;
-    int32_t v[13];
+    int32_t v[14];
     int32_t boundary = 0;
     drape_scene_result boundary_ok = DRAPE_SCENE_OK;
-    drape_scene_result status = scan_object(L, index, names, 13, v);
+    drape_scene_result status = scan_object(L, index, names, 14, v);
     if (status != DRAPE_SCENE_OK) {
         return status;
     }
@@ -1224,6 +1225,7 @@ static drape_scene_result read_simulation(loader* L, int32_t index) {
     WITH_KEY(L, status, "newton_tolerance", v[10], read_tolerance(L, v[10], &def->newton_tolerance));
     WITH_KEY(L, status, "newton_iterations", v[11], read_int32(L, v[11], 1, 1000, "", &def->newton_iterations));
     WITH_KEY(L, status, "tethers", v[12], read_boolean(L, v[12], &def->tethers));
+    WITH_KEY(L, status, "self_collision", v[13], read_boolean(L, v[13], &def->self_collision));
     return status != DRAPE_SCENE_OK ? status : boundary_ok;
 }
 

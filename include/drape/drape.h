@@ -199,7 +199,8 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_PIN_RANGE, 70, "first_pin and count must name pins the surface has") \
     X(DRAPE_MESSAGE_PIN_TARGETS_NOT_FINITE, 71, "the pin targets hold a NaN or an infinity") \
     X(DRAPE_MESSAGE_MATERIAL_STIFFNESS, 72, "stretch and bending stiffness must be finite and >= 0") \
-    X(DRAPE_MESSAGE_SURFACE_TETHERS, 73, "tethers must be 0 or 1")
+    X(DRAPE_MESSAGE_SURFACE_TETHERS, 73, "tethers must be 0 or 1") \
+    X(DRAPE_MESSAGE_SELF_COLLISION, 120, "self_collision must be 0 or 1")
 
 /// The id of each message of DRAPE_MESSAGES.
 #define DRAPE_MESSAGE_ENUM_ENTRY(id, number, text) id = number,
@@ -318,8 +319,9 @@ typedef struct drape_material {
     drape_real metric[3];    ///< Phi as [11, 12, 22] in J/m^2, >= 0: resistance to metric change
     drape_real curvature[3]; ///< Psi as [11, 12, 22] in J, >= 0: resistance to curvature change
     drape_real coupling[3];  ///< Theta as [11, 12, 22] in J/m, any sign: couples metric and curvature
-    drape_real thickness;    ///< collision distance to colliders in m, > 0 (default 0.01)
-    drape_real friction;     ///< Coulomb coefficient against colliders, >= 0 (default 0.3)
+    drape_real thickness;    ///< collision distance in m, > 0 (default 0.01): to colliders, and between the layers of
+                             ///< a self-colliding surface (there at most half the smaller grid spacing)
+    drape_real friction;     ///< Coulomb coefficient against colliders and between layers, >= 0 (default 0.3)
 } drape_material;
 
 /// A rectangular surface. Get one from drape_default_surface_def().
@@ -348,6 +350,9 @@ typedef struct drape_surface_def {
     /* 0.3 */
     drape_real newton_tolerance; ///< implicit only: Newton stops when |grad| <= this times its scale, in (0, 1) (default 1e-2)
     int32_t newton_iterations;   ///< implicit only: Newton steps at most per substep, 1 to 1000 (default 10)
+    int32_t self_collision; ///< 1: the surface does not pass through itself (docs/self-collision.md): after every step
+                            ///< no two of its triangles that share no node intersect, and nodes keep about
+                            ///< material.thickness from the triangles around other nodes; 0 (default): off, free. (0.3)
 } drape_surface_def;
 
 /// A pin: holds one node at its rest position (or at target) during iterations [from, until).
@@ -412,6 +417,8 @@ typedef struct drape_surface_info {
                              ///< asked for at its dt (-1 if it had none), else 0. (0.3)
     int64_t solver_iterations_total; ///< semi-implicit and implicit: CG iterations summed over every step. (0.3)
     int32_t tethered_nodes;  ///< nodes under a tether (tethers on and a pin active), from the last recomputation. (0.3)
+    int32_t self_contacts;   ///< self-collision: node-triangle and edge-edge contacts of the last step (0 when off). (0.3)
+    int32_t self_rollbacks;  ///< self-collision: nodes the fail-safe put back to their start of the last step. (0.3)
 } drape_surface_info;
 
 /// Energies of a surface in joules: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).

@@ -121,6 +121,8 @@ static int run_scene(const loaded_scene* ls, int64_t iterations, run_result* out
     /* The paper computed every iteration: a cloth that comes to rest must not fall asleep. */
     drape_scene awake = ls->scene;
     awake.surface_def.sleep_speed = 0;
+    /* Nor did it test for self-collision, which crumpled.json turns on: Table 1 times the model. */
+    awake.surface_def.self_collision = 0;
     const drape_scene* scene = &awake;
     const size_t bytes = drape_world_memory_size(&scene->world_def);
     void* memory = NULL;

@@ -1048,6 +1048,7 @@ static void run_program(const uint8_t* data, size_t size)
                 def.max_speed = take_real(&in);
                 def.sleep_speed = take_real(&in);
                 def.tethers = take_int(&in, 1);
+                def.self_collision = take_int(&in, 1);
             }
             effect_plan plan = {EFFECT_NONE, 0, NULL, NULL, 0, 0};
             if (fields & 128) {
