@@ -10,133 +10,76 @@
 
 /* ---- the pass's state ---- */
 
+/// Most levels of the patch hierarchy: a side of 65536 nodes has 16384 patches of 4, 15 halvings.
+#define SELF_MAX_LEVELS 20
+/// The traversal's stack: each level pushes at most 16 pairs while deeper ones are pending.
+#define SELF_STACK (16 * SELF_MAX_LEVELS + 16)
+
 typedef struct self_pass {
     surface* s;
     const drape_real *x0, *y0, *z0; ///< positions at the start of the step (the guard's backup)
     drape_real distance;            ///< the self-collision distance
     drape_real friction;
-    drape_real cube, inv_cube;      ///< spatial hash: edge of its cubes
-    uint32_t mask;                  ///< buckets - 1 (a power of two)
-    int32_t big;                    ///< cells larger than a cube, at the end of the hash's order
     int verlet;                     ///< Verlet's half-step velocity changes with v
     int32_t contacts;
     int flagged_only;               ///< later proximity passes: only cells flagged by a contact
     double tolerance;               ///< fail-safe: distance below which triangles count as meeting
     int32_t crossings;              ///< fail-safe: intersecting pairs found in the current round
+    int cones;                      ///< 1: flat regions are not tested (the proximity); 0: every box pair (the fail-safe)
+    int32_t levels;                 ///< of the hierarchy; level 0 holds the patches
+    int32_t width[SELF_MAX_LEVELS], height[SELF_MAX_LEVELS], offset[SELF_MAX_LEVELS];
 } self_pass;
 
-static int32_t cube_coordinate(drape_real value, drape_real inv_cube)
-{
-    double c = floor((double)value * (double)inv_cube);
-    if (c > 1e9) c = 1e9;
-    if (c < -1e9) c = -1e9;
-    return (int32_t)c;
-}
+typedef void cell_pair_fn(self_pass* P, int32_t a, int32_t b);
 
-static uint32_t hash_cube(int32_t i, int32_t j, int32_t k)
-{
-    return ((uint32_t)i * 73856093u) ^ ((uint32_t)j * 19349663u) ^ ((uint32_t)k * 83492791u);
-}
+/* ---- broad phase: a grid-aligned hierarchy of patches ---- */
 
-/* ---- broad phase ---- */
-
-/* Boxes of every cell over the start and end positions, grown by pad; returns the largest edge. */
-static drape_real build_boxes(const self_pass* P, drape_real pad)
+/* Cell [k, l] (every node owns one) bounds its quad's nodes (fewer on the last row and column) at
+ * the start and at the end of the step, grown by pad, and keeps its two triangles' unit normals
+ * at the end (0 for a degenerate triangle or a border cell). */
+static void build_boxes(const self_pass* P, drape_real pad)
 {
     surface* s = P->s;
+    surface_self_scratch* h = &s->self;
     const int32_t m = s->m, n = s->n;
-    drape_real largest = 0;
     for (int32_t l = 0; l < n; ++l) {
         for (int32_t k = 0; k < m; ++k) {
             const int32_t i = k + m * l;
             const int32_t dk = k < m - 1 ? 1 : 0, dl = l < n - 1 ? m : 0;
             const int32_t nodes[4] = {i, i + dk, i + dl, i + dk + dl};
             drape_real lo[3] = {REAL_MAX, REAL_MAX, REAL_MAX}, hi[3] = {-REAL_MAX, -REAL_MAX, -REAL_MAX};
+            drape_real p[4][3];
             for (int c = 0; c < 4; ++c) {
                 const int32_t j = nodes[c];
-                const drape_real p[6] = {s->x[j], s->y[j], s->z[j], P->x0[j], P->y0[j], P->z0[j]};
+                const drape_real q[6] = {s->x[j], s->y[j], s->z[j], P->x0[j], P->y0[j], P->z0[j]};
+                for (int a = 0; a < 3; ++a) p[c][a] = q[a];
                 for (int t = 0; t < 2; ++t)
                     for (int a = 0; a < 3; ++a) {
-                        if (p[3 * t + a] < lo[a]) lo[a] = p[3 * t + a];
-                        if (p[3 * t + a] > hi[a]) hi[a] = p[3 * t + a];
+                        lo[a] = q[3 * t + a] < lo[a] ? q[3 * t + a] : lo[a];
+                        hi[a] = q[3 * t + a] > hi[a] ? q[3 * t + a] : hi[a];
                     }
             }
             for (int a = 0; a < 3; ++a) {
-                s->self.box[a][i] = lo[a] - pad;
-                s->self.box[3 + a][i] = hi[a] + pad;
-                const drape_real edge = hi[a] - lo[a] + 2 * pad;
-                if (edge > largest) largest = edge;
+                h->box[a][i] = lo[a] - pad;
+                h->box[3 + a][i] = hi[a] + pad;
+            }
+            /* Triangles [0, 1, 3] and [0, 3, 2] of the quad's corners (node, +k, +l, +k+l). */
+            for (int t = 0; t < 2; ++t) {
+                drape_real e1[3], e2[3], c[3];
+                const int32_t second = t == 0 ? 1 : 3, third = t == 0 ? 3 : 2;
+                for (int a = 0; a < 3; ++a) {
+                    e1[a] = p[second][a] - p[0][a];
+                    e2[a] = p[third][a] - p[0][a];
+                }
+                c[0] = e1[1] * e2[2] - e1[2] * e2[1];
+                c[1] = e1[2] * e2[0] - e1[0] * e2[2];
+                c[2] = e1[0] * e2[1] - e1[1] * e2[0];
+                const drape_real length2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+                const drape_real inv = dk && dl && length2 > REAL_MIN ? 1 / real_sqrt(length2) : 0;
+                for (int a = 0; a < 3; ++a) h->normal[3 * t + a][i] = c[a] * inv;
             }
         }
     }
-    return largest;
-}
-
-/* The spatial hash of the boxes: cubes of 1.5 times the mean box edge, each cell in the cube of
- * its box's lower corner, buckets by a counting sort (stable, so the order is the cells' order).
- * Cells whose box is larger than a cube ("big": stretched or fast ones) stay out of the buckets;
- * they sit at the end of order, in cell order, and look for their pairs themselves. */
-static void build_hash(self_pass* P, drape_real largest)
-{
-    surface* s = P->s;
-    const int32_t count = s->count;
-    uint32_t buckets = 1;
-    while (buckets * 2 <= (uint32_t)count - 1) buckets *= 2;
-    DRAPE_ASSERT(buckets + 1 <= (uint32_t)count);
-    P->mask = buckets - 1;
-    double sum = 0;
-    for (int32_t c = 0; c < count; ++c) {
-        drape_real edge = 0;
-        for (int a = 0; a < 3; ++a) {
-            const drape_real e = s->self.box[3 + a][c] - s->self.box[a][c];
-            edge = e > edge ? e : edge;
-        }
-        sum += (double)edge;
-    }
-    const drape_real mean = (drape_real)(sum / count);
-    P->cube = mean > 0 ? (drape_real)1.5 * mean : (largest > 0 ? largest : 1);
-    P->inv_cube = 1 / P->cube;
-    int32_t* start = s->self.start;
-    memset(start, 0, sizeof(int32_t) * (buckets + 1));
-    int32_t big = 0;
-    for (int32_t c = 0; c < count; ++c) {
-        int is_big = 0;
-        for (int a = 0; a < 3; ++a) {
-            s->self.cube[a][c] = cube_coordinate(s->self.box[a][c], P->inv_cube);
-            is_big |= s->self.box[3 + a][c] - s->self.box[a][c] > P->cube;
-        }
-        if (is_big) {
-            s->self.bucket[c] = -1;
-            big += 1;
-            continue;
-        }
-        const uint32_t b = hash_cube(s->self.cube[0][c], s->self.cube[1][c], s->self.cube[2][c]) & P->mask;
-        s->self.bucket[c] = (int32_t)b;
-        start[b + 1] += 1;
-    }
-    for (uint32_t b = 0; b < buckets; ++b) start[b + 1] += start[b];
-    int32_t next_big = count - big;
-    for (int32_t c = 0; c < count; ++c) {
-        if (s->self.bucket[c] < 0) s->self.order[next_big++] = c;
-        else s->self.order[start[s->self.bucket[c]]++] = c;
-    }
-    for (uint32_t b = buckets; b > 0; --b) start[b] = start[b - 1];
-    start[0] = 0;
-    P->big = big;
-    for (int32_t e = 0; e < count; ++e) {
-        const int32_t c = s->self.order[e];
-        for (int a = 0; a < 6; ++a) s->self.sorted_box[a][e] = s->self.box[a][c];
-        for (int a = 0; a < 3; ++a) s->self.sorted_cube[a][e] = s->self.cube[a][c];
-    }
-}
-
-/* Box of cell a against the e-th entry of the hash's order. */
-static int box_overlaps_entry(const surface* s, int32_t a, int32_t e)
-{
-    const surface_self_scratch* h = &s->self;
-    return h->box[0][a] <= h->sorted_box[3][e] && h->sorted_box[0][e] <= h->box[3][a] &&
-           h->box[1][a] <= h->sorted_box[4][e] && h->sorted_box[1][e] <= h->box[4][a] &&
-           h->box[2][a] <= h->sorted_box[5][e] && h->sorted_box[2][e] <= h->box[5][a];
 }
 
 static int boxes_overlap(const surface* s, int32_t a, int32_t b)
@@ -146,64 +89,260 @@ static int boxes_overlap(const surface* s, int32_t a, int32_t b)
     return 1;
 }
 
-typedef void cell_pair_fn(self_pass* P, int32_t a, int32_t b);
+/* The angle between unit vectors (or 0-length ones: then pi, nothing is known). */
+static drape_real angle_between(const drape_real a[3], const drape_real b[3])
+{
+    const drape_real c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    const drape_real cosine = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    const drape_real sine = real_sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    return !(sine > 0) && !(cosine > 0) ? (drape_real)SELF_NO_CONE : (drape_real)atan2((double)sine, (double)cosine);
+}
 
-/* Calls visit once for every two cells a < b whose boxes overlap, in a fixed order. A small cell's
- * cube is within one of any small cell's it overlaps, along each axis: a looks in its own cube
- * (for b > a) and in the 13 neighbours of the half-space after it (x fastest, then y, then z), so
- * that each pair is found from exactly one side. A big cell looks in every cube from one below
- * its box's lower corner to its upper corner, and the big cells test each other. */
+static void normalize_or_zero(drape_real v[3])
+{
+    const drape_real length2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    const drape_real inv = length2 > REAL_MIN ? 1 / real_sqrt(length2) : 0;
+    for (int a = 0; a < 3; ++a) v[a] *= inv;
+}
+
+/* Levels of the hierarchy over the patches of SELF_PATCH x SELF_PATCH cells: level 0 has
+ * ceil(m / SELF_PATCH) x ceil(n / SELF_PATCH) patches, each level above halves both (rounding up)
+ * down to one node. Nodes of a level are stored row by row after those of the levels below. */
+static void plan_levels(self_pass* P)
+{
+    const surface* s = P->s;
+    int32_t w = (s->m + SELF_PATCH - 1) / SELF_PATCH, hgt = (s->n + SELF_PATCH - 1) / SELF_PATCH, offset = 0;
+    P->levels = 0;
+    for (;;) {
+        DRAPE_ASSERT(P->levels < SELF_MAX_LEVELS);
+        P->width[P->levels] = w, P->height[P->levels] = hgt, P->offset[P->levels] = offset;
+        P->levels += 1;
+        offset += w * hgt;
+        if (w == 1 && hgt == 1) break;
+        w = (w + 1) / 2, hgt = (hgt + 1) / 2;
+    }
+    /* The nodes' flags sit after their cones in one array (surface.h). */
+    DRAPE_ASSERT(2 * offset <= s->count);
+}
+
+/* Boxes and normal cones of the hierarchy, bottom-up: a patch's box holds its cells' boxes, its
+ * cone's axis is the mean of its triangles' normals and its half-angle the largest angle from it;
+ * a parent's axis is the mean of its children's, its half-angle the largest angle to one of them
+ * plus that child's. A degenerate triangle makes the cone SELF_NO_CONE (never flat). */
+static void refit(const self_pass* P)
+{
+    surface* s = P->s;
+    surface_self_scratch* h = &s->self;
+    const int32_t m = s->m, n = s->n;
+    for (int32_t j = 0; j < P->height[0]; ++j)
+        for (int32_t i = 0; i < P->width[0]; ++i) {
+            const int32_t node = i + P->width[0] * j;
+            const int32_t k0 = i * SELF_PATCH, l0 = j * SELF_PATCH;
+            const int32_t k1 = k0 + SELF_PATCH < m ? k0 + SELF_PATCH : m, l1 = l0 + SELF_PATCH < n ? l0 + SELF_PATCH : n;
+            drape_real lo[3] = {REAL_MAX, REAL_MAX, REAL_MAX}, hi[3] = {-REAL_MAX, -REAL_MAX, -REAL_MAX};
+            drape_real axis[3] = {0, 0, 0};
+            int degenerate = 0;
+            for (int32_t l = l0; l < l1; ++l)
+                for (int32_t k = k0; k < k1; ++k) {
+                    const int32_t c = k + m * l;
+                    for (int a = 0; a < 3; ++a) {
+                        lo[a] = h->box[a][c] < lo[a] ? h->box[a][c] : lo[a];
+                        hi[a] = h->box[3 + a][c] > hi[a] ? h->box[3 + a][c] : hi[a];
+                    }
+                    if (k == m - 1 || l == n - 1) continue; /* no triangles */
+                    for (int t = 0; t < 2; ++t) {
+                        const drape_real* nn[3] = {h->normal[3 * t], h->normal[3 * t + 1], h->normal[3 * t + 2]};
+                        if (nn[0][c] == 0 && nn[1][c] == 0 && nn[2][c] == 0) degenerate = 1;
+                        for (int a = 0; a < 3; ++a) axis[a] += nn[a][c];
+                    }
+                }
+            normalize_or_zero(axis);
+            drape_real angle = 0;
+            for (int32_t l = l0; l < l1 && !degenerate; ++l)
+                for (int32_t k = k0; k < k1; ++k) {
+                    const int32_t c = k + m * l;
+                    if (k == m - 1 || l == n - 1) continue;
+                    for (int t = 0; t < 2; ++t) {
+                        const drape_real nt[3] = {h->normal[3 * t][c], h->normal[3 * t + 1][c], h->normal[3 * t + 2][c]};
+                        const drape_real a = angle_between(axis, nt);
+                        angle = a > angle ? a : angle;
+                    }
+                }
+            for (int a = 0; a < 3; ++a) {
+                h->node_box[a][node] = lo[a];
+                h->node_box[3 + a][node] = hi[a];
+                h->node_axis[a][node] = axis[a];
+            }
+            h->node_cone[node] = degenerate ? (drape_real)SELF_NO_CONE : angle;
+        }
+    for (int32_t level = 1; level < P->levels; ++level)
+        for (int32_t j = 0; j < P->height[level]; ++j)
+            for (int32_t i = 0; i < P->width[level]; ++i) {
+                const int32_t node = P->offset[level] + i + P->width[level] * j;
+                int32_t child[4], count = 0;
+                for (int32_t dj = 0; dj < 2; ++dj)
+                    for (int32_t di = 0; di < 2; ++di)
+                        if (2 * i + di < P->width[level - 1] && 2 * j + dj < P->height[level - 1])
+                            child[count++] = P->offset[level - 1] + 2 * i + di + P->width[level - 1] * (2 * j + dj);
+                drape_real axis[3] = {0, 0, 0}, angle = 0;
+                for (int a = 0; a < 3; ++a) {
+                    drape_real lo = REAL_MAX, hi = -REAL_MAX;
+                    for (int c = 0; c < count; ++c) {
+                        lo = h->node_box[a][child[c]] < lo ? h->node_box[a][child[c]] : lo;
+                        hi = h->node_box[3 + a][child[c]] > hi ? h->node_box[3 + a][child[c]] : hi;
+                        axis[a] += h->node_axis[a][child[c]];
+                    }
+                    h->node_box[a][node] = lo;
+                    h->node_box[3 + a][node] = hi;
+                }
+                normalize_or_zero(axis);
+                for (int c = 0; c < count; ++c) {
+                    const drape_real ca[3] = {h->node_axis[0][child[c]], h->node_axis[1][child[c]], h->node_axis[2][child[c]]};
+                    const drape_real a = angle_between(axis, ca) + h->node_cone[child[c]];
+                    angle = a > angle ? a : angle;
+                }
+                for (int a = 0; a < 3; ++a) h->node_axis[a][node] = axis[a];
+                h->node_cone[node] = angle < (drape_real)SELF_NO_CONE ? angle : (drape_real)SELF_NO_CONE;
+            }
+}
+
+/* Flags of the hierarchy's nodes: 1 when a cell below took part in a contact (the later passes
+ * visit only pairs of such cells). */
+static void refit_flags(const self_pass* P)
+{
+    surface* s = P->s;
+    surface_self_scratch* h = &s->self;
+    drape_real* flag = h->node_cone + P->offset[P->levels - 1] + 1;
+    const int32_t m = s->m, n = s->n;
+    for (int32_t j = 0; j < P->height[0]; ++j)
+        for (int32_t i = 0; i < P->width[0]; ++i) {
+            const int32_t k0 = i * SELF_PATCH, l0 = j * SELF_PATCH;
+            const int32_t k1 = k0 + SELF_PATCH < m ? k0 + SELF_PATCH : m, l1 = l0 + SELF_PATCH < n ? l0 + SELF_PATCH : n;
+            int any = 0;
+            for (int32_t l = l0; l < l1; ++l)
+                for (int32_t k = k0; k < k1; ++k) any |= h->flag[k + m * l];
+            flag[i + P->width[0] * j] = any ? 1 : 0;
+        }
+    for (int32_t level = 1; level < P->levels; ++level)
+        for (int32_t j = 0; j < P->height[level]; ++j)
+            for (int32_t i = 0; i < P->width[level]; ++i) {
+                drape_real any = 0;
+                for (int32_t dj = 0; dj < 2; ++dj)
+                    for (int32_t di = 0; di < 2; ++di)
+                        if (2 * i + di < P->width[level - 1] && 2 * j + dj < P->height[level - 1] &&
+                            flag[P->offset[level - 1] + 2 * i + di + P->width[level - 1] * (2 * j + dj)] != 0)
+                            any = 1;
+                flag[P->offset[level] + i + P->width[level] * j] = any;
+            }
+}
+
+/* A pending test of the traversal: node a against node b of one level (a == b: a against itself). */
+typedef struct tree_pair {
+    int32_t level, a, b;
+} tree_pair;
+
+static int nodes_overlap(const surface_self_scratch* h, int32_t a, int32_t b)
+{
+    for (int c = 0; c < 3; ++c)
+        if (h->node_box[c][a] > h->node_box[3 + c][b] || h->node_box[c][b] > h->node_box[3 + c][a]) return 0;
+    return 1;
+}
+
+/* 1 if the union of two cones stays within SELF_CONE of one axis. */
+static int union_flat(const surface_self_scratch* h, int32_t a, int32_t b)
+{
+    const drape_real ca = h->node_cone[a], cb = h->node_cone[b];
+    if (ca > (drape_real)SELF_CONE || cb > (drape_real)SELF_CONE) return 0;
+    const drape_real aa[3] = {h->node_axis[0][a], h->node_axis[1][a], h->node_axis[2][a]};
+    const drape_real ab[3] = {h->node_axis[0][b], h->node_axis[1][b], h->node_axis[2][b]};
+    const drape_real between = angle_between(aa, ab);
+    drape_real half = (between + ca + cb) / 2;
+    half = half > ca ? half : ca;
+    half = half > cb ? half : cb;
+    return half <= (drape_real)SELF_CONE;
+}
+
+/* Node b is pushed after node a (a == b: a against itself) unless the pair has nothing to test:
+ * boxes apart, in the proximity a flat region (a node, or two adjacent ones, within SELF_CONE), or
+ * in the later proximity passes a node without a flagged cell. The fail-safe tests every pair of
+ * overlapping boxes: a flat region cannot intersect itself unless it overlaps itself in projection
+ * (compressed in its plane), which the cone alone does not rule out. */
+static void push_pair(const self_pass* P, tree_pair* stack, int32_t* top, int32_t level, int32_t a, int32_t b)
+{
+    const surface_self_scratch* h = &P->s->self;
+    const drape_real* flag = h->node_cone + P->offset[P->levels - 1] + 1;
+    if (P->flagged_only && (flag[a] == 0 || flag[b] == 0)) return;
+    if (a == b) {
+        if (P->cones && h->node_cone[a] <= (drape_real)SELF_CONE) return;
+    } else {
+        if (!nodes_overlap(h, a, b)) return;
+        const int32_t w = P->width[level], base = P->offset[level];
+        const int32_t di = (a - base) % w - (b - base) % w, dj = (a - base) / w - (b - base) / w;
+        if (P->cones && di >= -1 && di <= 1 && dj >= -1 && dj <= 1 && union_flat(h, a, b)) return;
+    }
+    DRAPE_ASSERT(*top < SELF_STACK);
+    stack[*top].level = level, stack[*top].a = a, stack[*top].b = b;
+    *top += 1;
+}
+
+/* The cells of patch node (level 0) into cells; returns how many. */
+static int32_t patch_cells(const self_pass* P, int32_t node, int32_t cells[SELF_PATCH * SELF_PATCH])
+{
+    const surface* s = P->s;
+    const int32_t i = node % P->width[0], j = node / P->width[0];
+    const int32_t k0 = i * SELF_PATCH, l0 = j * SELF_PATCH;
+    const int32_t k1 = k0 + SELF_PATCH < s->m ? k0 + SELF_PATCH : s->m, l1 = l0 + SELF_PATCH < s->n ? l0 + SELF_PATCH : s->n;
+    int32_t count = 0;
+    for (int32_t l = l0; l < l1; ++l)
+        for (int32_t k = k0; k < k1; ++k) cells[count++] = k + s->m * l;
+    return count;
+}
+
+/* Calls visit once for every two cells a < b whose boxes overlap and that the hierarchy does not
+ * rule out, in a fixed order (a depth-first traversal from the root), so that the result does not
+ * depend on threads. */
 static void for_each_pair(self_pass* P, cell_pair_fn* visit)
 {
     surface* s = P->s;
-    const int32_t* cx = s->self.cube[0];
-    const int32_t* cy = s->self.cube[1];
-    const int32_t* cz = s->self.cube[2];
-    const int32_t* sx = s->self.sorted_cube[0];
-    const int32_t* sy = s->self.sorted_cube[1];
-    const int32_t* sz = s->self.sorted_cube[2];
-    const int32_t* order = s->self.order;
-    const int32_t* start = s->self.start;
-    for (int32_t a = 0; a < s->count; ++a) {
-        if ((P->flagged_only && !s->self.flag[a]) || s->self.bucket[a] < 0) continue;
-        for (int32_t dz = 0; dz <= 1; ++dz)
-            for (int32_t dy = dz ? -1 : 0; dy <= 1; ++dy)
-                for (int32_t dx = (dz || dy) ? -1 : 0; dx <= 1; ++dx) {
-                    const int32_t ix = cx[a] + dx, iy = cy[a] + dy, iz = cz[a] + dz;
-                    const int same = dx == 0 && dy == 0 && dz == 0;
-                    const uint32_t bucket = hash_cube(ix, iy, iz) & P->mask;
-                    for (int32_t e = start[bucket]; e < start[bucket + 1]; ++e) {
-                        if (sx[e] != ix || sy[e] != iy || sz[e] != iz || !box_overlaps_entry(s, a, e)) continue;
-                        const int32_t b = order[e];
-                        if ((same && b <= a) || (P->flagged_only && !s->self.flag[b])) continue;
-                        visit(P, a < b ? a : b, a < b ? b : a);
-                    }
+    tree_pair stack[SELF_STACK];
+    int32_t top = 0;
+    const int32_t root = P->offset[P->levels - 1];
+    push_pair(P, stack, &top, P->levels - 1, root, root);
+    while (top > 0) {
+        const tree_pair t = stack[--top];
+        if (t.level == 0) {
+            int32_t ca[SELF_PATCH * SELF_PATCH], cb[SELF_PATCH * SELF_PATCH];
+            const int32_t na = patch_cells(P, t.a, ca), nb = t.a == t.b ? na : patch_cells(P, t.b, cb);
+            const int32_t* other = t.a == t.b ? ca : cb;
+            for (int32_t i = 0; i < na; ++i)
+                for (int32_t j = t.a == t.b ? i + 1 : 0; j < nb; ++j) {
+                    const int32_t a = ca[i], b = other[j];
+                    if (P->flagged_only && (!s->self.flag[a] || !s->self.flag[b])) continue;
+                    if (!boxes_overlap(s, a, b)) continue;
+                    visit(P, a < b ? a : b, a < b ? b : a);
                 }
-    }
-    const int32_t first_big = s->count - P->big;
-    for (int32_t j = first_big; j < s->count; ++j) {
-        const int32_t a = order[j];
-        if (P->flagged_only && !s->self.flag[a]) continue;
-        int32_t lo[3], hi[3];
-        for (int c = 0; c < 3; ++c) {
-            lo[c] = cube_coordinate(s->self.box[c][a] - P->cube, P->inv_cube);
-            hi[c] = cube_coordinate(s->self.box[3 + c][a], P->inv_cube);
+            continue;
         }
-        for (int32_t iz = lo[2]; iz <= hi[2]; ++iz)
-            for (int32_t iy = lo[1]; iy <= hi[1]; ++iy)
-                for (int32_t ix = lo[0]; ix <= hi[0]; ++ix) {
-                    const uint32_t bucket = hash_cube(ix, iy, iz) & P->mask;
-                    for (int32_t e = start[bucket]; e < start[bucket + 1]; ++e) {
-                        if (sx[e] != ix || sy[e] != iy || sz[e] != iz || !box_overlaps_entry(s, a, e)) continue;
-                        const int32_t b = order[e];
-                        if (P->flagged_only && !s->self.flag[b]) continue;
-                        visit(P, a < b ? a : b, a < b ? b : a);
-                    }
-                }
-        for (int32_t k = j + 1; k < s->count; ++k) {
-            const int32_t b = order[k];
-            if ((P->flagged_only && !s->self.flag[b]) || !boxes_overlap(s, a, b)) continue;
-            visit(P, a < b ? a : b, a < b ? b : a);
+        /* The children of a and b one level down. */
+        const int32_t below = t.level - 1, w = P->width[t.level], wb = P->width[below], hb = P->height[below];
+        int32_t ka[4], kb[4], na = 0, nb = 0;
+        for (int side = 0; side < 2; ++side) {
+            const int32_t node = (side ? t.b : t.a) - P->offset[t.level];
+            const int32_t i = node % w, j = node / w;
+            int32_t* out = side ? kb : ka;
+            int32_t* count = side ? &nb : &na;
+            for (int32_t dj = 0; dj < 2; ++dj)
+                for (int32_t di = 0; di < 2; ++di)
+                    if (2 * i + di < wb && 2 * j + dj < hb) out[(*count)++] = P->offset[below] + 2 * i + di + wb * (2 * j + dj);
+        }
+        if (t.a == t.b) {
+            for (int32_t i = 0; i < na; ++i) {
+                for (int32_t j = i + 1; j < na; ++j) push_pair(P, stack, &top, below, ka[i], ka[j]);
+                push_pair(P, stack, &top, below, ka[i], ka[i]);
+            }
+        } else {
+            for (int32_t i = 0; i < na; ++i)
+                for (int32_t j = 0; j < nb; ++j) push_pair(P, stack, &top, below, ka[i], kb[j]);
         }
     }
 }
@@ -664,11 +803,14 @@ static void node_weights(const drape_world* world, surface* s)
 static int32_t proximity(self_pass* P)
 {
     surface* s = P->s;
-    build_hash(P, build_boxes(P, P->distance / 2));
+    build_boxes(P, P->distance / 2);
+    refit(P);
+    P->cones = 1;
     memset(s->self.flag, 0, sizeof(int32_t) * (size_t)s->count);
     int32_t first = 0;
     for (int pass = 0; pass < SELF_PASSES; ++pass) {
         P->flagged_only = pass > 0;
+        if (pass == 1) refit_flags(P);
         P->contacts = 0;
         for_each_pair(P, proximity_visit);
         if (pass == 0) first = P->contacts;
@@ -722,6 +864,7 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
     s->self_contacts = 0;
     s->self_rollbacks = 0;
     node_weights(world, s);
+    plan_levels(&P);
 
     const int32_t stages = final && s->self_passes == 0 ? stage_count(&P) : 1;
     if (stages == 1) {
@@ -773,7 +916,9 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
     }
 
     /* Fail-safe on boxes of the start and the final end: any mix of the two stays inside them. */
-    build_hash(&P, build_boxes(&P, (drape_real)0));
+    build_boxes(&P, 0);
+    refit(&P);
+    P.cones = 0;
     double scale = 0;
     for (int a = 0; a < 6; ++a)
         for (int32_t c = 0; c < s->count; ++c) {

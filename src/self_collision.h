@@ -5,10 +5,13 @@
  * default DRAPE_VERTEX_DIAGONAL_FORWARD and the OBJ export's). Grid cell [k, l] owns node [k, l],
  * the edges from it to [k+1, l], [k, l+1] and [k+1, l+1], and the quad's two triangles; its box
  * bounds its quad's nodes at the start and at the end of the step. The pass:
- * 1. Broad phase: a spatial hash of the cell boxes (cubes of the largest box's size, each cell in
- *    the cube of its box's lower corner), rebuilt by a counting sort every step. Pairs of cells
- *    whose boxes overlap are visited in a fixed order (cell index, then bucket order), so the
- *    result does not depend on threads.
+ * 1. Broad phase: a grid-aligned hierarchy of bounding boxes over patches of SELF_PATCH x
+ *    SELF_PATCH cells (each level above merges 2 x 2 nodes), refit bottom-up every pass (no
+ *    sorting, no hashing), each node also with a cone of its triangles' normals. A depth-first
+ *    traversal from the root visits the pairs of cells whose boxes overlap in a fixed order, so the
+ *    result does not depend on threads; in the proximity it skips a node whose cone is within
+ *    SELF_CONE (a flat patch has no layers) and two adjacent nodes whose union is. The fail-safe
+ *    uses the boxes only.
  * 2. Proximity (after Bridson, Fedkiw and Anderson 2002, section 7.2): for every node and triangle,
  *    and every two edges, that do not touch each other's 3 x 3 grid neighbourhood, the closest
  *    points at the start of the step give a direction n and barycentric weights; if the end
@@ -46,6 +49,13 @@
 
 #include "world.h"
 
+/// Cells along each side of a patch, the leaves of the broad phase's hierarchy.
+#define SELF_PATCH 4
+/// Half-angle (radians) of the normal cone within which a patch, or two adjacent ones, is taken
+/// to be flat: its triangles are not tested against each other.
+#define SELF_CONE 0.75
+/// The cone of a region with a degenerate triangle: never flat.
+#define SELF_NO_CONE 4.0
 /// Gauss-Seidel passes of the proximity projection.
 #define SELF_PASSES 3
 /// Most stages of the final pass of a step that had no pass between its substeps.

@@ -71,16 +71,15 @@ typedef struct surface_stress {
 } surface_stress;
 
 /// Scratch of the self-collision pass: aliases of stress and solver arrays (see the phase list above).
+/// Cells are indexed like nodes; the broad phase's hierarchy has at most count / 2 nodes.
 typedef struct surface_self_scratch {
-    drape_real* box[6]; ///< per cell [k, l]: min x y z, max x y z of its quad's nodes over the step
-    drape_real* weight; ///< per node: inverse mass, 0 for a held (pinned) node
-    int32_t* bucket;    ///< per cell: its spatial-hash bucket
-    int32_t* order;     ///< the cells sorted by bucket (stable: by index within a bucket)
-    int32_t* start;     ///< per bucket, and one past the last: its first entry in order
-    int32_t* flag;      ///< per cell: 1 if it took part in a contact this step
-    int32_t* cube[3];   ///< per cell: the hash cube of its box's lower corner
-    drape_real* sorted_box[6]; ///< box, in the order of order (so that a bucket's entries are read in a row)
-    int32_t* sorted_cube[3];   ///< cube, in the order of order
+    drape_real* box[6];      ///< per cell [k, l]: min x y z, max x y z of its quad's nodes over the step
+    drape_real* normal[6];   ///< per cell: unit normals of its two triangles at the end (0: none or degenerate)
+    drape_real* weight;      ///< per node: inverse mass, 0 for a held (pinned) node
+    int32_t* flag;           ///< per cell: 1 if it took part in a contact this pass
+    drape_real* node_box[6]; ///< per hierarchy node: its box
+    drape_real* node_axis[3]; ///< per hierarchy node: its normal cone's axis
+    drape_real* node_cone;   ///< per hierarchy node: the cone's half-angle; then per node its flag (0 or 1)
 } surface_self_scratch;
 
 typedef struct surface {

@@ -83,15 +83,13 @@ void drape_layout_arrays(surface* s)
         s->self.box[3 + a] = s->stress.p2[a];
     }
     s->self.weight = s->stress.q11[0];
-    s->self.bucket = (int32_t*)(void*)s->stress.q11[1];
-    s->self.order = (int32_t*)(void*)s->stress.q11[2];
-    s->self.start = (int32_t*)(void*)s->stress.q12[0];
     s->self.flag = (int32_t*)(void*)s->stress.q12[1];
-    s->self.cube[0] = (int32_t*)(void*)s->stress.q12[2];
-    s->self.cube[1] = (int32_t*)(void*)s->stress.q22[0];
-    s->self.cube[2] = (int32_t*)(void*)s->stress.q22[1];
-    for (int a = 0; a < 6; ++a) s->self.sorted_box[a] = s->solver[a];
-    for (int a = 0; a < 3; ++a) s->self.sorted_cube[a] = (int32_t*)(void*)s->solver[6 + a];
+    drape_real* const normals[6] = {s->stress.q11[1], s->stress.q11[2], s->stress.q12[0],
+                                    s->stress.q12[2], s->stress.q22[0], s->stress.q22[1]};
+    for (int a = 0; a < 6; ++a) s->self.normal[a] = normals[a];
+    for (int a = 0; a < 6; ++a) s->self.node_box[a] = s->solver[a];
+    for (int a = 0; a < 3; ++a) s->self.node_axis[a] = s->solver[6 + a];
+    s->self.node_cone = s->stress.q22[2];
     s->band_count = band_count_of(s->n);
     TAKE(s->band_scratch, array_bytes(9 * s->m * s->band_count));
     TAKE(s->area1, column); TAKE(s->w1, column); TAKE(s->w11, column);
