@@ -179,7 +179,7 @@ static void refit(const self_pass* P)
         for (int32_t j = 0; j < P->height[level]; ++j)
             for (int32_t i = 0; i < P->width[level]; ++i) {
                 const int32_t node = P->offset[level] + i + P->width[level] * j;
-                int32_t child[4], count = 0;
+                int32_t child[4] = {0, 0, 0, 0}, count = 0;
                 for (int32_t dj = 0; dj < 2; ++dj)
                     for (int32_t di = 0; di < 2; ++di)
                         if (2 * i + di < P->width[level - 1] && 2 * j + dj < P->height[level - 1])
@@ -325,7 +325,7 @@ static void for_each_pair(self_pass* P, cell_pair_fn* visit)
         }
         /* The children of a and b one level down. */
         const int32_t below = t.level - 1, w = P->width[t.level], wb = P->width[below], hb = P->height[below];
-        int32_t ka[4], kb[4], na = 0, nb = 0;
+        int32_t ka[4] = {0, 0, 0, 0}, kb[4] = {0, 0, 0, 0}, na = 0, nb = 0;
         for (int side = 0; side < 2; ++side) {
             const int32_t node = (side ? t.b : t.a) - P->offset[t.level];
             const int32_t i = node % w, j = node / w;
@@ -705,7 +705,7 @@ static int centroids_separate(double t[3][3], double u[3][3], double tol)
 {
     double axis[3];
     for (int a = 0; a < 3; ++a) axis[a] = (u[0][a] + u[1][a] + u[2][a] - t[0][a] - t[1][a] - t[2][a]) / 3;
-    double t_max = -INFINITY, u_min = INFINITY;
+    double t_max = -HUGE_VAL, u_min = HUGE_VAL;
     for (int j = 0; j < 3; ++j) {
         const double pt = ddot(t[j], axis), pu = ddot(u[j], axis);
         t_max = pt > t_max ? pt : t_max;
@@ -779,10 +779,6 @@ static void failsafe_pair(self_pass* P, int32_t a, int32_t b)
             load_triangle(P->x0, P->y0, P->z0, tb[j], u);
             if (triangles_meet(t, u, P->tolerance)) continue; /* met at the start already: not ours to undo */
             P->crossings += 1;
-#ifdef SELF_DEBUG_NO_ROLLBACK
-            s->self_rollbacks += 1;
-            continue;
-#endif
             roll_back(P, ta[i], tb[j]);
         }
 }
@@ -894,8 +890,11 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
         }
         /* Held nodes end exactly where the step put them. */
         for (int32_t i = 0; i < s->count; ++i)
-            if (s->self.weight[i] == 0)
-                for (int a = 0; a < 3; ++a) x[a][i] = end[a][i];
+            if (s->self.weight[i] == 0) {
+                s->x[i] = end[0][i];
+                s->y[i] = end[1][i];
+                s->z[i] = end[2][i];
+            }
         P.x0 = s->backup[0], P.y0 = s->backup[1], P.z0 = s->backup[2];
     }
 
@@ -931,9 +930,6 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
         P.crossings = 0;
         for_each_pair(&P, failsafe_pair);
         if (P.crossings == 0) break;
-#ifdef SELF_DEBUG_NO_ROLLBACK
-        break;
-#endif
         if (round + 1 >= SELF_ROLLBACK_ROUNDS) {
             /* The start of the step was free of crossings: back there, all of it, moving as one. */
             double mass = 0, momentum[3] = {0, 0, 0};

@@ -240,38 +240,38 @@ static void pile_never_crosses(void** state)
     }
 }
 
-/* The pile with the implicit integrator at one step of 1/60 s (one substep), on a plane collider
- * of the world: no crossing after any step, and the collider's contract (every node at least 0.9
- * thickness above the plane) holds after the self-collision pass too. */
-static void pile_implicit_on_collider(void** state)
+/* A pile on a plane collider of the world, off and on: off crosses, on never does and fails no step,
+ * and the collider's contract (every node at least 0.9 thickness above the plane) holds after the
+ * self-collision pass too. Returns the run with self-collision on. */
+static run_result pile_on_collider(const char* name, int integrator, const pile_options* options)
 {
-    (void)state;
-    const pile_options collider = {1, 0, 0};
-    const run_result off = run_pile_with(0, DRAPE_INTEGRATOR_IMPLICIT, 0, &collider);
-    const run_result on = run_pile_with(1, DRAPE_INTEGRATOR_IMPLICIT, 0, &collider);
-    print_result("pile implicit on a collider", 0, &off, 0.01);
-    print_result("pile implicit on a collider", 1, &on, 0.01);
+    const run_result off = run_pile_with(0, integrator, 0, options);
+    const run_result on = run_pile_with(1, integrator, 0, options);
+    print_result(name, 0, &off, 0.01);
+    print_result(name, 1, &on, 0.01);
     printf("  lowest node: %.5g (off), %.5g (on); thickness 0.01\n", off.lowest, on.lowest);
     assert_true(off.max_crossings > 0);
     assert_int_equal(on.max_crossings, 0);
     assert_int_equal(on.failed, 0);
-    assert_true(on.last.close_nodes > 20);
     assert_true(on.lowest >= 0.9 * 0.01);
+    return on;
 }
 
-/* The pile on a plane collider with tethers to a pinned corner (Euler, auto substeps). */
+/* The pile with the implicit integrator at one step of 1/60 s (one substep). */
+static void pile_implicit_on_collider(void** state)
+{
+    (void)state;
+    const pile_options collider = {1, 0, 0};
+    const run_result on = pile_on_collider("pile implicit on a collider", DRAPE_INTEGRATOR_IMPLICIT, &collider);
+    assert_true(on.last.close_nodes > 20);
+}
+
+/* The pile with tethers to a pinned corner (Euler, auto substeps). */
 static void pile_with_tethers(void** state)
 {
     (void)state;
     const pile_options tethered = {1, 1, 0};
-    const run_result off = run_pile_with(0, DRAPE_INTEGRATOR_EULER, 0, &tethered);
-    const run_result on = run_pile_with(1, DRAPE_INTEGRATOR_EULER, 0, &tethered);
-    print_result("pile with tethers", 0, &off, 0.01);
-    print_result("pile with tethers", 1, &on, 0.01);
-    assert_true(off.max_crossings > 0);
-    assert_int_equal(on.max_crossings, 0);
-    assert_int_equal(on.failed, 0);
-    assert_true(on.lowest >= 0.9 * 0.01);
+    (void)pile_on_collider("pile with tethers", DRAPE_INTEGRATOR_EULER, &tethered);
 }
 
 /* ---- 2. the crumpled cloth ---- */
