@@ -415,6 +415,10 @@ static void rod_fold_never_crosses(void** state)
 static void threads_give_the_same_bytes(void** state)
 {
     (void)state;
+    if (!test_threads_wanted()) {
+        printf("  DRAPE_TEST_THREADS=0: the runs with the thread pool left out\n");
+        skip();
+    }
     const pile_options plain = {0, 0, 40}, collider = {1, 0, 40};
     const int integrators[2] = {DRAPE_INTEGRATOR_EULER, DRAPE_INTEGRATOR_IMPLICIT};
     for (int k = 0; k < 2; ++k) {
