@@ -222,9 +222,13 @@ irr::video::SMaterial& ClothSceneNode::getMaterial(irr::u32 index)
     return cloth_.getMeshBuffer()->Material;
 }
 
-ClothSceneNode* addClothSceneNode(irr::scene::ISceneManager* manager, const drape_world* world,
-                                  drape_surface_id surface, const ClothOptions& options,
-                                  irr::scene::ISceneNode* parent, irr::s32 id, drape_result* result)
+namespace {
+
+/* Makes a Node under parent (the root when 0), attaches it to the drape object, and hands it to
+ * the scene graph; 0 and the reason in *result when that fails. */
+template <class Node, class Handle, class Options>
+Node* add_attached_node(irr::scene::ISceneManager* manager, const drape_world* world, Handle handle,
+                        const Options& options, irr::scene::ISceneNode* parent, irr::s32 id, drape_result* result)
 {
     if (manager == 0) {
         if (result != 0) {
@@ -232,8 +236,8 @@ ClothSceneNode* addClothSceneNode(irr::scene::ISceneManager* manager, const drap
         }
         return 0;
     }
-    ClothSceneNode* node = new ClothSceneNode(parent != 0 ? parent : manager->getRootSceneNode(), manager, id);
-    const drape_result attached = node->attach(world, surface, options);
+    Node* node = new Node(parent != 0 ? parent : manager->getRootSceneNode(), manager, id);
+    const drape_result attached = node->attach(world, handle, options);
     if (result != 0) {
         *result = attached;
     }
@@ -244,6 +248,15 @@ ClothSceneNode* addClothSceneNode(irr::scene::ISceneManager* manager, const drap
     }
     node->drop(); // the parent keeps the node alive
     return node;
+}
+
+} // namespace
+
+ClothSceneNode* addClothSceneNode(irr::scene::ISceneManager* manager, const drape_world* world,
+                                  drape_surface_id surface, const ClothOptions& options,
+                                  irr::scene::ISceneNode* parent, irr::s32 id, drape_result* result)
+{
+    return add_attached_node<ClothSceneNode>(manager, world, surface, options, parent, id, result);
 }
 
 ColliderOptions::ColliderOptions() : color(255, 170, 170, 175), plane_half_size(5), tessellation(24)
@@ -423,24 +436,7 @@ ColliderSceneNode* addColliderSceneNode(irr::scene::ISceneManager* manager, cons
                                         drape_collider_id collider, const ColliderOptions& options,
                                         irr::scene::ISceneNode* parent, irr::s32 id, drape_result* result)
 {
-    if (manager == 0) {
-        if (result != 0) {
-            *result = DRAPE_ERROR_INVALID_ARGUMENT;
-        }
-        return 0;
-    }
-    ColliderSceneNode* node = new ColliderSceneNode(parent != 0 ? parent : manager->getRootSceneNode(), manager, id);
-    const drape_result attached = node->attach(world, collider, options);
-    if (result != 0) {
-        *result = attached;
-    }
-    if (attached != DRAPE_OK) {
-        node->remove();
-        node->drop();
-        return 0;
-    }
-    node->drop(); // the parent keeps the node alive
-    return node;
+    return add_attached_node<ColliderSceneNode>(manager, world, collider, options, parent, id, result);
 }
 
 } // namespace irrlicht

@@ -271,22 +271,36 @@ bool is_cloth(const video::SColor& c)
     return r >= 2 * g + red_margin && r >= 2 * b + red_margin;
 }
 
-/// The screen rectangle the cloth's vertices project into, clipped to the screen.
-core::rect<s32> projected_box(scene::ISceneManager* smgr, const scene::SMeshBuffer* mb, u32 width, u32 height)
-{
-    scene::ISceneCollisionManager* collision = smgr->getSceneCollisionManager();
-    core::rect<s32> box(0, 0, 0, 0);
+/// The screen rectangle of the points added to it that are in front of the camera, clipped to the screen.
+struct ScreenBox {
+    scene::ISceneCollisionManager* collision;
+    core::rect<s32> box{0, 0, 0, 0};
     bool any = false;
-    for (u32 i = 0; i < mb->Vertices.size(); ++i) {
-        const core::position2d<s32> p = collision->getScreenCoordinatesFrom3DPosition(mb->Vertices[i].Pos);
-        if (p.X == -10000 && p.Y == -10000) continue; // behind the camera
+
+    explicit ScreenBox(scene::ISceneManager* smgr) : collision(smgr->getSceneCollisionManager()) {}
+    void add(const core::vector3df& world)
+    {
+        const core::position2d<s32> p = collision->getScreenCoordinatesFrom3DPosition(world);
+        if (p.X == -10000 && p.Y == -10000) return; // behind the camera
         if (!any) box = core::rect<s32>(p, p);
         else box.addInternalPoint(p);
         any = true;
     }
-    box.LowerRightCorner += core::position2d<s32>(1, 1);
-    box.clipAgainst(core::rect<s32>(0, 0, (s32)width, (s32)height));
-    return box;
+    core::rect<s32> clipped(u32 width, u32 height) const
+    {
+        core::rect<s32> result = box;
+        result.LowerRightCorner += core::position2d<s32>(1, 1);
+        result.clipAgainst(core::rect<s32>(0, 0, (s32)width, (s32)height));
+        return result;
+    }
+};
+
+/// The screen rectangle the cloth's vertices project into, clipped to the screen.
+core::rect<s32> projected_box(scene::ISceneManager* smgr, const scene::SMeshBuffer* mb, u32 width, u32 height)
+{
+    ScreenBox box(smgr);
+    for (u32 i = 0; i < mb->Vertices.size(); ++i) box.add(mb->Vertices[i].Pos);
+    return box.clipped(width, height);
 }
 
 /// Counts cloth pixels inside box and outside box grown by a two-pixel margin.
@@ -579,9 +593,7 @@ void check_collider_nodes(const Simulation& sim, const std::vector<drape_collide
 core::rect<s32> projected_collider_box(scene::ISceneManager* smgr, const drape::irrlicht::ColliderSceneNode* node,
                                        u32 width, u32 height)
 {
-    scene::ISceneCollisionManager* collision = smgr->getSceneCollisionManager();
-    core::rect<s32> box(0, 0, 0, 0);
-    bool any = false;
+    ScreenBox box(smgr);
     const core::array<scene::IMeshSceneNode*>& parts = node->getParts();
     for (u32 k = 0; k < parts.size(); ++k) {
         scene::IMesh* mesh = parts[k]->getMesh();
@@ -590,17 +602,11 @@ core::rect<s32> projected_collider_box(scene::ISceneManager* smgr, const drape::
             for (u32 v = 0; v < mb->getVertexCount(); ++v) {
                 core::vector3df w = mb->getPosition(v);
                 parts[k]->getAbsoluteTransformation().transformVect(w);
-                const core::position2d<s32> p = collision->getScreenCoordinatesFrom3DPosition(w);
-                if (p.X == -10000 && p.Y == -10000) continue;
-                if (!any) box = core::rect<s32>(p, p);
-                else box.addInternalPoint(p);
-                any = true;
+                box.add(w);
             }
         }
     }
-    box.LowerRightCorner += core::position2d<s32>(1, 1);
-    box.clipAgainst(core::rect<s32>(0, 0, (s32)width, (s32)height));
-    return box;
+    return box.clipped(width, height);
 }
 
 struct ColliderPixels {
