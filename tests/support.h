@@ -19,6 +19,15 @@ static inline int test_threads_wanted(void)
     return !(value != NULL && strcmp(value, "0") == 0);
 }
 
+/// 1 in the sanitizer build (make SANITIZE=1 test runs the suites with DRAPE_BUILD=build/sanitize),
+/// where the long runs take ten to thirty times as long: they shorten themselves there, since
+/// repeating the same steps finds no further memory or undefined-behaviour error.
+static inline int test_sanitized(void)
+{
+    const char* build = getenv("DRAPE_BUILD");
+    return build != NULL && strstr(build, "sanitize") != NULL;
+}
+
 /// A world and the block it lives in.
 typedef struct test_world {
     drape_world* world;

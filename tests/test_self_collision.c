@@ -318,11 +318,8 @@ static void crumpled_never_crosses(void** state)
     /* The sheet first folds onto itself at about iteration 9600 (without self-collision the
      * crossings start there). DRAPE_CRUMPLED_ITERATIONS=20000 checks the whole run (minutes). */
     const char* env = getenv("DRAPE_CRUMPLED_ITERATIONS");
-    /* The sanitizer build (make SANITIZE=1 test sets DRAPE_BUILD=build/sanitize) runs ten times
-     * slower: there the first 1200 iterations exercise the pass, without the folds. */
-    const char* build = getenv("DRAPE_BUILD");
-    const int sanitized = build && strstr(build, "sanitize");
-    const int64_t iterations = env ? atol(env) : (sanitized ? 1200 : 10500);
+    /* In the sanitizer build (test_sanitized) the first 1200 iterations exercise the pass, without the folds. */
+    const int64_t iterations = env ? atol(env) : (test_sanitized() ? 1200 : 10500);
     const run_result off = run_crumpled(0, iterations);
     const run_result on = run_crumpled(1, iterations);
     print_result("crumpled", 0, &off, 0.01);

@@ -405,9 +405,10 @@ static void constraint_shocks(void** state)
     }
 }
 
-/* 6. A long run: 1,000,000 steps of the flag in gusty wind. Finite, energy bounded by the
- * start plus what the wind can pump in at most (bounded by nu A |u|^2 per unit time, checked
- * loosely), pinned nodes exactly at rest. */
+/* 6. A long run: 1,000,000 steps of the flag in gusty wind (100,000 in the sanitizer build, where
+ * the million took more than five minutes). Finite, energy bounded by the start plus what the
+ * wind can pump in at most (bounded by nu A |u|^2 per unit time, checked loosely), pinned nodes
+ * exactly at rest. */
 static void long_gusty_run(void** state)
 {
     (void)state;
@@ -420,7 +421,8 @@ static void long_gusty_run(void** state)
     drape_real rest[1200], r[1200];
     drape_surface_get_rest_positions(g.tw.world, g.id, rest, 1200);
     double largest = 0;
-    for (long it = 0; it < 1000000; ++it) {
+    const long steps = test_sanitized() ? 100000 : 1000000;
+    for (long it = 0; it < steps; ++it) {
         const double t = 0.001 * (double)it;
         const drape_real wind[3] = {(drape_real)(2 + 1.5 * sin(0.7 * t)), 0, (drape_real)(3 * sin(1.3 * t) + 2 * sin(0.31 * t))};
         drape_world_set_fluid(g.tw.world, 0.2f, wind);
@@ -436,7 +438,7 @@ static void long_gusty_run(void** state)
     assert_memory_equal(&r[0], &rest[0], 3 * sizeof(drape_real));
     assert_memory_equal(&r[3 * 19], &rest[3 * 19], 3 * sizeof(drape_real));
     /* Bound: kinetic + internal stays below the flag's weight times its size (30 kg x 9.8 x 15 m). */
-    printf("  1e6 steps: largest kinetic + internal %.4g (bound 4410)\n", largest);
+    printf("  %ld steps: largest kinetic + internal %.4g (bound 4410)\n", steps, largest);
     assert_true(largest < 4410);
     test_world_free(&g.tw);
 }
