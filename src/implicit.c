@@ -826,21 +826,15 @@ static int tether_excess(const surface* s, int32_t i, drape_real dir[3], drape_r
     return 1;
 }
 
-/* The tethers' energy at the iterate, over the free nodes; with grad set, their gradient is added. */
-static double tether_terms(const surface* s, drape_real h, drape_real* const grad[3])
+/* Free node i's tether energy at the iterate; with pull set, its gradient (0 within the limit). */
+static double tether_energy(const surface* s, int32_t i, drape_real h, drape_real pull[3])
 {
-    const implicit_level* lv = &s->implicit->level[0];
-    const drape_real inv_h2 = 1 / (h * h);
-    double energy = 0;
-    for (int32_t i = 0; i < s->count; ++i) {
-        drape_real dir[3], d, L;
-        if (lv->free[i] == 0 || !tether_excess(s, i, dir, &d, &L)) continue;
-        const drape_real kt = TETHER_INERTIA * inv_h2 / s->inv_mass[i], over = d - L;
-        energy += 0.5 * (double)kt * (double)over * (double)over;
-        if (grad)
-            for (int a = 0; a < 3; ++a) grad[a][i] += kt * over * dir[a];
-    }
-    return energy;
+    drape_real dir[3], d, L;
+    if (!tether_excess(s, i, dir, &d, &L)) return 0;
+    const drape_real inv_h2 = 1 / (h * h), kt = TETHER_INERTIA * inv_h2 / s->inv_mass[i], over = d - L;
+    if (pull)
+        for (int a = 0; a < 3; ++a) pull[a] = kt * over * dir[a];
+    return 0.5 * (double)kt * (double)over * (double)over;
 }
 
 /* 1 when the iterate has a free node past its limit whose tether the system left out. */
@@ -932,6 +926,7 @@ static double gradient(const drape_world* world, surface* s, uint32_t effects, d
     const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
     const drape_real* u = world->fluid_velocity;
     const drape_real inv_h = 1 / h, inv_h2 = inv_h * inv_h;
+    const int tethered = tethers_in_solve(s, effects);
     double rest = 0, norm2 = 0;
     for (int32_t i = 0; i < s->count; ++i) {
         if (lv->free[i] == 0) {
@@ -946,9 +941,11 @@ static double gradient(const drape_world* world, surface* s, uint32_t effects, d
         }
         const drape_real along = nt[0][i] * (dx[0] - h * u[0]) + nt[1][i] * (dx[1] - h * u[1]) + nt[2][i] * (dx[2] - h * u[2]);
         double node = 0;
+        drape_real pull[3] = {0, 0, 0};
+        if (tethered) node += tether_energy(s, i, h, pull);
         for (int a = 0; a < 3; ++a) {
             const drape_real g = mass * inv_h2 * di[a] + gamma * area * inv_h * dx[a] + nu * area * inv_h * along * nt[a][i] -
-                                 f[a][i] - st->fext[a][i];
+                                 f[a][i] - st->fext[a][i] + pull[a];
             st->grad[a][i] = g;
             norm2 += (double)g * (double)g;
             node += 0.5 * (double)(mass * inv_h2) * (double)di[a] * (double)di[a] +
@@ -956,12 +953,6 @@ static double gradient(const drape_world* world, surface* s, uint32_t effects, d
         }
         node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
         rest += node;
-    }
-    if (tethers_in_solve(s, effects)) {
-        rest += tether_terms(s, h, st->grad);
-        norm2 = 0;
-        for (int a = 0; a < 3; ++a)
-            for (int32_t i = 0; i < s->count; ++i) norm2 += (double)st->grad[a][i] * (double)st->grad[a][i];
     }
     *grad_norm2 = norm2;
     return rest;
@@ -977,6 +968,7 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
     const drape_real* u = world->fluid_velocity;
     const drape_real* const x[3] = {s->x, s->y, s->z};
     const drape_real inv_h = 1 / h, inv_h2 = inv_h * inv_h;
+    const int tethered = tethers_in_solve(s, effects);
     double rest = 0;
     for (int32_t i = 0; i < s->count; ++i) {
         if (lv->free[i] == 0) continue;
@@ -992,9 +984,9 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
         }
         const drape_real along = s->nx[i] * (dx[0] - h * u[0]) + s->ny[i] * (dx[1] - h * u[1]) + s->nz[i] * (dx[2] - h * u[2]);
         node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
+        if (tethered) node += tether_energy(s, i, h, NULL);
         rest += node;
     }
-    if (tethers_in_solve(s, effects)) rest += tether_terms(s, h, NULL);
     return rest;
 }
 

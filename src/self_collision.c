@@ -4,6 +4,7 @@
 #include "check.h"
 #include "constraints.h"
 #include "contact.h"
+#include "geometry.h"
 
 #include <math.h>
 #include <string.h>
@@ -386,7 +387,6 @@ static void load(const drape_real* x, const drape_real* y, const drape_real* z, 
     p[2] = z[i];
 }
 
-static drape_real dot(const drape_real a[3], const drape_real b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 /* Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5) as the
  * barycentric weights w of a, b, c. */
@@ -402,9 +402,9 @@ static void closest_on_triangle(const drape_real p[3], const drape_real a[3], co
         cp[i] = p[i] - c[i];
     }
     w[0] = 1, w[1] = 0, w[2] = 0;
-    const drape_real d1 = dot(ab, ap), d2 = dot(ac, ap);
+    const drape_real d1 = dot3(ab, ap), d2 = dot3(ac, ap);
     if (d1 <= 0 && d2 <= 0) return;
-    const drape_real d3 = dot(ab, bp), d4 = dot(ac, bp);
+    const drape_real d3 = dot3(ab, bp), d4 = dot3(ac, bp);
     if (d3 >= 0 && d4 <= d3) {
         w[0] = 0, w[1] = 1;
         return;
@@ -415,7 +415,7 @@ static void closest_on_triangle(const drape_real p[3], const drape_real a[3], co
         w[0] = 1 - v, w[1] = v;
         return;
     }
-    const drape_real d5 = dot(ab, cp), d6 = dot(ac, cp);
+    const drape_real d5 = dot3(ab, cp), d6 = dot3(ac, cp);
     if (d6 >= 0 && d5 <= d6) {
         w[0] = 0, w[2] = 1;
         return;
@@ -451,13 +451,13 @@ static void closest_on_segments(const drape_real p1[3], const drape_real q1[3], 
         d2[i] = q2[i] - p2[i];
         r[i] = p1[i] - p2[i];
     }
-    const drape_real a = dot(d1, d1), e = dot(d2, d2), f = dot(d2, r);
+    const drape_real a = dot3(d1, d1), e = dot3(d2, d2), f = dot3(d2, r);
     drape_real s = 0, t = 0;
     if (a <= REAL_MIN || e <= REAL_MIN) {
         *s_out = 0, *t_out = 0; /* a degenerate edge: node-triangle covers it */
         return;
     }
-    const drape_real c = dot(d1, r), b = dot(d1, d2), denom = a * e - b * b;
+    const drape_real c = dot3(d1, r), b = dot3(d1, d2), denom = a * e - b * b;
     s = denom > 0 ? clamp01((b * f - c * e) / denom) : 0;
     t = (b * s + f) / e;
     if (t < 0) {
@@ -491,11 +491,11 @@ static void resolve(self_pass* P, const int32_t id[4], const drape_real coef[4],
     s->self.flag[cell_a] = 1;
     s->self.flag[cell_b] = 1;
     const drape_real push = (P->distance - gap) / weight;
-    const drape_real vn = dot(vrel, normal);
+    const drape_real vn = dot3(vrel, normal);
     drape_real impulse[3] = {0, 0, 0};
     if (vn < 0) {
         const drape_real vt[3] = {vrel[0] - vn * normal[0], vrel[1] - vn * normal[1], vrel[2] - vn * normal[2]};
-        const drape_real slide = real_sqrt(dot(vt, vt));
+        const drape_real slide = real_sqrt(dot3(vt, vt));
         const drape_real keep = slide > 0 ? P->friction * -vn / slide : 0;
         const drape_real stop = keep < 1 ? keep : 1;
         for (int a = 0; a < 3; ++a) impulse[a] = (-vn * normal[a] - stop * vt[a]) / weight;
@@ -528,7 +528,7 @@ static void node_triangle(self_pass* P, int32_t p, const int32_t t[3], int32_t c
     load(P->x0, P->y0, P->z0, t[2], c);
     closest_on_triangle(q, a, b, c, w);
     for (int i = 0; i < 3; ++i) d[i] = q[i] - (w[0] * a[i] + w[1] * b[i] + w[2] * c[i]);
-    const drape_real length2 = dot(d, d);
+    const drape_real length2 = dot3(d, d);
     /* Farther at the start than the distance plus both sides' travel: cannot come closer now. */
     if (!(length2 > REAL_MIN)) return;
     const drape_real length = real_sqrt(length2);
@@ -550,7 +550,7 @@ static void edge_edge(self_pass* P, const int32_t e[2], const int32_t f[2], int3
     closest_on_segments(p1, q1, p2, q2, &s, &t);
     if (s <= 0 || s >= 1 || t <= 0 || t >= 1) return;
     for (int i = 0; i < 3; ++i) d[i] = (p1[i] + s * (q1[i] - p1[i])) - (p2[i] + t * (q2[i] - p2[i]));
-    const drape_real length2 = dot(d, d);
+    const drape_real length2 = dot3(d, d);
     if (!(length2 > REAL_MIN)) return;
     const drape_real length = real_sqrt(length2);
     const drape_real normal[3] = {d[0] / length, d[1] / length, d[2] / length};
