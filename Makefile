@@ -186,7 +186,7 @@ clean:
 	rm -rf build dist
 
 # libFuzzer harness of the scene loader (clang): builds build/fuzz/fuzz_scene and fuzzes it for
-# FUZZ_SECONDS from a fresh copy of the seed corpus (tests/fuzz/corpus plus samples/scenes).
+# FUZZ_SECONDS from a fresh copy of the seed corpus (tests/fuzz/corpus, tests/fuzz/regressions and samples/scenes).
 # A crash leaves its input in build/fuzz/; keep it in tests/fuzz/regressions/ as a fixture.
 FUZZ_SECONDS ?= 60
 FUZZ_CC      ?= clang
@@ -198,7 +198,7 @@ fuzz:
 	@mkdir -p $(FUZZ_DIR)
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $(FUZZ_DIR)/fuzz_scene tests/fuzz/fuzz_scene.c $(CORE_SRC) $(ADAPTER_SRC) -lm
 	rm -rf $(FUZZ_DIR)/corpus && mkdir -p $(FUZZ_DIR)/corpus
-	cp tests/fuzz/corpus/*.json samples/scenes/*.json $(FUZZ_DIR)/corpus/
+	cp tests/fuzz/corpus/*.json tests/fuzz/regressions/*.json samples/scenes/*.json $(FUZZ_DIR)/corpus/
 	$(FUZZ_DIR)/fuzz_scene -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -timeout=20 -rss_limit_mb=4096 \
 	  -artifact_prefix=$(FUZZ_DIR)/ $(FUZZ_DIR)/corpus
 

@@ -302,6 +302,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
     const int32_t self_every =
         (effects & EFFECT_SELF_COLLISION) ? drape_self_collision_interval(world, s, h, substeps) : substeps;
     s->self_passes = 0;
+    s->self_overloaded = 0;
     if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) {
         /* Backward Euler (src/implicit.c): the same phases, the update replaced by a Newton solve. */
         for (int32_t step = 0; step < substeps; ++step) {

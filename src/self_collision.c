@@ -5,6 +5,7 @@
 #include "constraints.h"
 #include "contact.h"
 #include "geometry.h"
+#include "log.h"
 
 #include <math.h>
 #include <string.h>
@@ -29,6 +30,9 @@ typedef struct self_pass {
     int cones;                      ///< 1: flat regions are not tested (the proximity); 0: every box pair (the fail-safe)
     int32_t levels;                 ///< of the hierarchy; level 0 holds the patches
     int32_t width[SELF_MAX_LEVELS], height[SELF_MAX_LEVELS], offset[SELF_MAX_LEVELS];
+    int64_t work;                   ///< of the current phase (proximity or fail-safe), in box tests
+    int64_t budget;                 ///< most work a phase may take: SELF_WORK_PER_NODE per node
+    int exhausted;                  ///< the current phase ran out of budget and stopped
 } self_pass;
 
 typedef void cell_pair_fn(self_pass* P, int32_t a, int32_t b);
@@ -311,6 +315,11 @@ static void for_each_pair(self_pass* P, cell_pair_fn* visit)
     push_pair(P, stack, &top, P->levels - 1, root, root);
     while (top > 0) {
         const tree_pair t = stack[--top];
+        if (P->work >= P->budget) {
+            P->exhausted = 1;
+            return;
+        }
+        P->work += 1;
         if (t.level == 0) {
             int32_t ca[SELF_PATCH * SELF_PATCH], cb[SELF_PATCH * SELF_PATCH];
             const int32_t na = patch_cells(P, t.a, ca), nb = t.a == t.b ? na : patch_cells(P, t.b, cb);
@@ -319,7 +328,9 @@ static void for_each_pair(self_pass* P, cell_pair_fn* visit)
                 for (int32_t j = t.a == t.b ? i + 1 : 0; j < nb; ++j) {
                     const int32_t a = ca[i], b = other[j];
                     if (P->flagged_only && (!s->self.flag[a] || !s->self.flag[b])) continue;
+                    P->work += 1;
                     if (!boxes_overlap(s, a, b)) continue;
+                    P->work += SELF_VISIT_WORK;
                     visit(P, a < b ? a : b, a < b ? b : a);
                 }
             continue;
@@ -810,7 +821,7 @@ static int32_t proximity(self_pass* P)
         P->contacts = 0;
         for_each_pair(P, proximity_visit);
         if (pass == 0) first = P->contacts;
-        if (P->contacts == 0) break;
+        if (P->contacts == 0 || P->exhausted) break;
     }
     P->flagged_only = 0;
     return first;
@@ -861,6 +872,7 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
     s->self_rollbacks = 0;
     node_weights(world, s);
     plan_levels(&P);
+    P.budget = (int64_t)SELF_WORK_PER_NODE * s->count;
 
     const int32_t stages = final && s->self_passes == 0 ? stage_count(&P) : 1;
     if (stages == 1) {
@@ -898,6 +910,7 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
         P.x0 = s->backup[0], P.y0 = s->backup[1], P.z0 = s->backup[2];
     }
 
+    s->self_overloaded |= P.exhausted;
     if (!final) {
         s->self_passes += 1;
         return;
@@ -914,7 +927,11 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
         (void)drape_contact_apply(world, s, 0, s->count, &end);
     }
 
-    /* Fail-safe on boxes of the start and the final end: any mix of the two stays inside them. */
+    /* Fail-safe on boxes of the start and the final end: any mix of the two stays inside them. Its
+     * rounds share a budget of their own: a proximity that ran out of its budget left the pushes
+     * undone, not the guarantee. */
+    P.work = 0;
+    P.exhausted = 0;
     build_boxes(&P, 0);
     refit(&P);
     P.cones = 0;
@@ -929,9 +946,10 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
     for (int round = 0;; ++round) {
         P.crossings = 0;
         for_each_pair(&P, failsafe_pair);
-        if (P.crossings == 0) break;
-        if (round + 1 >= SELF_ROLLBACK_ROUNDS) {
-            /* The start of the step was free of crossings: back there, all of it, moving as one. */
+        if (P.crossings == 0 && !P.exhausted) break;
+        if (P.exhausted || round + 1 >= SELF_ROLLBACK_ROUNDS) {
+            /* The start of the step was free of crossings: back there, all of it, moving as one. A
+             * round that ran out of budget did not look at every pair, so it goes there too. */
             double mass = 0, momentum[3] = {0, 0, 0};
             for (int32_t i = 0; i < s->count; ++i) {
                 const double mi = 1 / (double)s->inv_mass[i];
@@ -952,5 +970,9 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
             s->self_rollbacks = s->count;
             break;
         }
+    }
+    if (s->self_overloaded || P.exhausted) {
+        s->self_overloaded_steps += 1;
+        drape_log_warning(world->def.log, world->def.log_user, "drape_world_step", DRAPE_MESSAGE_SELF_COLLISION_OVERLOADED);
     }
 }

@@ -62,6 +62,17 @@
 #define SELF_STAGES 32
 /// Rounds of the fail-safe's rollback before the whole surface goes back to its start.
 #define SELF_ROLLBACK_ROUNDS 32
+/// Work budget of each phase of a pass (the proximity's passes and stages together, the fail-safe's
+/// rounds together), per node of the surface, in box tests: a popped pair of the hierarchy or a
+/// tested pair of cells counts 1, a pair of cells whose boxes overlap SELF_VISIT_WORK more. The
+/// piles of tests/test_self_collision.c take up to two thirds of it (docs/self-collision.md). A
+/// proximity that runs out stops (fewer pushes); a fail-safe that runs out puts the whole surface
+/// back to its start of the step, as after SELF_ROLLBACK_ROUNDS rounds. Either way the step is
+/// counted in self_overloaded_steps and logged: a cloth knotted into a ball, or one that moved
+/// across itself in one step, costs at most this, not the square of its nodes.
+#define SELF_WORK_PER_NODE 32768
+/// The work of testing the features of two cells whose boxes overlap, in box tests.
+#define SELF_VISIT_WORK 16
 
 /// Substeps between two passes within a step of substeps substeps of h: as many as keep the fastest
 /// node (now, plus what gravity adds over the step) under half the distance, at least 1.

@@ -122,7 +122,9 @@ typedef struct surface {
     int32_t self_collision;      ///< def.self_collision
     drape_real self_distance;    ///< self-collision distance: min(thickness, half the smaller spacing)
     int32_t self_contacts, self_rollbacks; ///< of the last step (drape_surface_info)
+    int32_t self_overloaded_steps; ///< steps whose self-collision ran out of its work budget, since creation
     int32_t self_passes;         ///< self-collision passes between the substeps of the current step
+    int32_t self_overloaded;     ///< 1 once a self-collision pass of the current step ran out of its budget
 
     /* per node */
     drape_real *x, *y, *z;       ///< positions r

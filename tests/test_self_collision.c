@@ -74,6 +74,7 @@ typedef struct run_result {
     int32_t failed;           ///< steps that did not return DRAPE_OK
     double lowest;            ///< smallest world y of any node after any step
     uint64_t digest;          ///< FNV-1a of the final positions' and velocities' bytes
+    int32_t overloaded;       ///< steps whose self-collision ran out of its work budget
 } run_result;
 
 static uint64_t fnv1a(uint64_t hash, const void* data, size_t count)
@@ -117,6 +118,7 @@ static run_result run_counting_until(drape_world* world, drape_surface_id id, dr
         if (last || (until_crossing && c.crossings > 0)) r.last = c;
         if (until_crossing && c.crossings > 0) break;
     }
+    r.overloaded = info.self_overloaded_steps;
     r.digest = fnv1a(UINT64_C(0xcbf29ce484222325), xyz, sizeof(drape_real) * 3 * (size_t)(m * n));
     assert_int_equal(drape_surface_get_velocities(world, id, xyz, 3 * (size_t)(m * n)), DRAPE_OK);
     r.digest = fnv1a(r.digest, xyz, sizeof(drape_real) * 3 * (size_t)(m * n));
@@ -234,6 +236,7 @@ static void pile_never_crosses(void** state)
         assert_true(off.max_crossings > 0);
         assert_int_equal(on.max_crossings, 0);
         assert_int_equal(on.failed, 0);
+        assert_int_equal(on.overloaded, 0);
         /* The layers touch: nodes rest at about the distance from other layers, none far inside it. */
         assert_true(on.last.close_nodes > 20);
         assert_true(on.last.min_distance > 0.3 * 0.01);
@@ -253,6 +256,7 @@ static run_result pile_on_collider(const char* name, int integrator, const pile_
     assert_true(off.max_crossings > 0);
     assert_int_equal(on.max_crossings, 0);
     assert_int_equal(on.failed, 0);
+    assert_int_equal(on.overloaded, 0); /* a pile costs much, but stays inside the work budget */
     assert_true(on.lowest >= 0.9 * 0.01);
     return on;
 }
@@ -328,7 +332,47 @@ static void crumpled_never_crosses(void** state)
     assert_true(off.max_crossings > 0);
     assert_int_equal(on.max_crossings, 0);
     assert_int_equal(on.failed, 0);
+    assert_int_equal(on.overloaded, 0);
     assert_true(on.last.close_nodes > 0);
+}
+
+/* ---- the work budget ---- */
+
+static void count_overload(int32_t severity, int32_t message, const char* text, void* user)
+{
+    (void)text;
+    if (severity == DRAPE_LOG_WARNING && message == DRAPE_MESSAGE_SELF_COLLISION_OVERLOADED) *(int*)user += 1;
+}
+
+/* The crumpled scene at a time step of 5 s (found by the scene fuzzer, where one step took 7
+ * minutes): the explicit step flings the pushed borders some 250 m across the sheet, and every box
+ * of the swept borders overlaps every other. The step ends within the work budget
+ * (src/self_collision.h), says so in its counter and its log, and still leaves no crossing. */
+static void a_step_across_itself_stays_within_its_budget(void** state)
+{
+    (void)state;
+    void* workspace = NULL;
+    drape_scene* scene = load_scene("samples/scenes/crumpled.json", &workspace);
+    int warnings = 0;
+    scene->world_def.log = count_overload;
+    scene->world_def.log_user = &warnings;
+    const size_t bytes = drape_world_memory_size(&scene->world_def);
+    void* memory = NULL;
+    assert_int_equal(posix_memalign(&memory, DRAPE_MEMORY_ALIGNMENT, bytes), 0);
+    drape_world* world = NULL;
+    drape_surface_id id;
+    assert_int_equal(drape_scene_build(scene, memory, bytes, &world, &id, NULL), DRAPE_SCENE_OK);
+    const run_result r = run_counting(world, id, (drape_real)5.001, 1, 0.01, NULL, NULL);
+    printf("  one step of 5.001 s: %d overloaded, %d warnings, %ld crossings, %ld nodes rolled back\n", r.overloaded,
+           warnings, r.max_crossings, r.rollbacks);
+    assert_int_equal(r.failed, 0);
+    assert_int_equal(r.overloaded, 1);
+    assert_int_equal(warnings, 1);
+    assert_int_equal(r.max_crossings, 0);
+    drape_world_destroy(world);
+    free(memory);
+    free(scene);
+    free(workspace);
 }
 
 /* ---- 3. a sheet folded over a rod, its halves pushed together ---- */
@@ -493,6 +537,7 @@ int main(void)
         cmocka_unit_test(pile_with_tethers),
         cmocka_unit_test(threads_give_the_same_bytes),
         cmocka_unit_test(crumpled_never_crosses),
+        cmocka_unit_test(a_step_across_itself_stays_within_its_budget),
     };
     return cmocka_run_group_tests_name("self_collision", tests, NULL, NULL);
 }

@@ -200,7 +200,8 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_PIN_TARGETS_NOT_FINITE, 71, "the pin targets hold a NaN or an infinity") \
     X(DRAPE_MESSAGE_MATERIAL_STIFFNESS, 72, "stretch and bending stiffness must be finite and >= 0") \
     X(DRAPE_MESSAGE_SURFACE_TETHERS, 73, "tethers must be 0 or 1") \
-    X(DRAPE_MESSAGE_SELF_COLLISION, 120, "self_collision must be 0 or 1")
+    X(DRAPE_MESSAGE_SELF_COLLISION, 120, "self_collision must be 0 or 1") \
+    X(DRAPE_MESSAGE_SELF_COLLISION_OVERLOADED, 121, "a step's self-collision ran out of its work budget (counted in self_overloaded_steps)")
 
 /// The id of each message of DRAPE_MESSAGES.
 #define DRAPE_MESSAGE_ENUM_ENTRY(id, number, text) id = number,
@@ -419,6 +420,8 @@ typedef struct drape_surface_info {
     int32_t tethered_nodes;  ///< nodes under a tether (tethers on and a pin active), from the last recomputation. (0.3)
     int32_t self_contacts;   ///< self-collision: node-triangle and edge-edge contacts of the last step (0 when off). (0.3)
     int32_t self_rollbacks;  ///< self-collision: nodes the fail-safe put back to their start of the last step. (0.3)
+    int32_t self_overloaded_steps; ///< self-collision: steps that ran out of its work budget (docs/self-collision.md),
+                                   ///< since creation; each is logged. (0.3)
 } drape_surface_info;
 
 /// Energies of a surface in joules: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).

@@ -10,6 +10,11 @@
 
 #define MAX_WORLD_BYTES ((size_t)64 << 20)
 #define MAX_STEP_WORK 1000000
+/* Self-collision's worst step is bounded by its work budget (SELF_WORK_PER_NODE box tests a node and
+ * phase, src/self_collision.h): about a millisecond a node at -O2 and some 30 times that in this
+ * build, so a self-colliding surface is stepped only when it is small enough to stay well inside
+ * libFuzzer's -timeout. */
+#define MAX_SELF_COLLIDING_NODES 256
 
 int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
 
@@ -56,7 +61,8 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             drape_scene_build(&scene, memory, needed / 2, &world, &surface, &error);
             if (drape_scene_build(&scene, memory, needed, &world, &surface, &error) == DRAPE_SCENE_OK) {
                 int64_t work = (int64_t)scene.world_def.node_capacity * scene.surface_def.substeps;
-                if (work <= MAX_STEP_WORK) {
+                const int small = !scene.surface_def.self_collision || scene.world_def.node_capacity <= MAX_SELF_COLLIDING_NODES;
+                if (work <= MAX_STEP_WORK && small) {
                     drape_world_step(world, scene.time_step);
                 }
                 drape_world_destroy(world);
