@@ -294,25 +294,46 @@ static drape_scene* load_scene(const char* path, void** workspace)
     return scene;
 }
 
+/* The crumpled scene built in a block of its own, self-collision on or off, with a log callback. */
+typedef struct crumpled_world {
+    drape_scene* scene;
+    void* workspace;
+    void* memory;
+    drape_world* world;
+    drape_surface_id id;
+} crumpled_world;
+
+static crumpled_world build_crumpled(int on, drape_log_fn* log, void* log_user)
+{
+    crumpled_world c;
+    c.scene = load_scene("samples/scenes/crumpled.json", &c.workspace);
+    assert_int_equal(c.scene->surface_def.self_collision, 1); /* the scene turns it on */
+    c.scene->surface_def.self_collision = on;
+    c.scene->world_def.log = log;
+    c.scene->world_def.log_user = log_user;
+    const size_t bytes = drape_world_memory_size(&c.scene->world_def);
+    c.memory = NULL;
+    assert_int_equal(posix_memalign(&c.memory, DRAPE_MEMORY_ALIGNMENT, bytes), 0);
+    c.world = NULL;
+    assert_int_equal(drape_scene_build(c.scene, c.memory, bytes, &c.world, &c.id, NULL), DRAPE_SCENE_OK);
+    return c;
+}
+
+static void destroy_crumpled(crumpled_world* c)
+{
+    drape_world_destroy(c->world);
+    free(c->memory);
+    free(c->scene);
+    free(c->workspace);
+}
+
 static run_result run_crumpled(int on, int64_t iterations)
 {
-    void* workspace = NULL;
-    drape_scene* scene = load_scene("samples/scenes/crumpled.json", &workspace);
-    assert_int_equal(scene->surface_def.self_collision, 1); /* the scene turns it on */
-    scene->surface_def.self_collision = on;
-    const size_t bytes = drape_world_memory_size(&scene->world_def);
-    void* memory = NULL;
-    assert_int_equal(posix_memalign(&memory, DRAPE_MEMORY_ALIGNMENT, bytes), 0);
-    drape_world* world = NULL;
-    drape_surface_id id;
-    assert_int_equal(drape_scene_build(scene, memory, bytes, &world, &id, NULL), DRAPE_SCENE_OK);
-    const double distance = (double)scene->surface_def.material.thickness;
+    crumpled_world c = build_crumpled(on, NULL, NULL);
+    const double distance = (double)c.scene->surface_def.material.thickness;
     /* Without self-collision, only until the first crossing: it shows the check can fail. */
-    const run_result r = run_counting_until(world, id, scene->time_step, iterations, distance, NULL, NULL, !on);
-    drape_world_destroy(world);
-    free(memory);
-    free(scene);
-    free(workspace);
+    const run_result r = run_counting_until(c.world, c.id, c.scene->time_step, iterations, distance, NULL, NULL, !on);
+    destroy_crumpled(&c);
     return r;
 }
 
@@ -351,28 +372,16 @@ static void count_overload(int32_t severity, int32_t message, const char* text, 
 static void a_step_across_itself_stays_within_its_budget(void** state)
 {
     (void)state;
-    void* workspace = NULL;
-    drape_scene* scene = load_scene("samples/scenes/crumpled.json", &workspace);
     int warnings = 0;
-    scene->world_def.log = count_overload;
-    scene->world_def.log_user = &warnings;
-    const size_t bytes = drape_world_memory_size(&scene->world_def);
-    void* memory = NULL;
-    assert_int_equal(posix_memalign(&memory, DRAPE_MEMORY_ALIGNMENT, bytes), 0);
-    drape_world* world = NULL;
-    drape_surface_id id;
-    assert_int_equal(drape_scene_build(scene, memory, bytes, &world, &id, NULL), DRAPE_SCENE_OK);
-    const run_result r = run_counting(world, id, (drape_real)5.001, 1, 0.01, NULL, NULL);
+    crumpled_world c = build_crumpled(1, count_overload, &warnings);
+    const run_result r = run_counting(c.world, c.id, (drape_real)5.001, 1, 0.01, NULL, NULL);
     printf("  one step of 5.001 s: %d overloaded, %d warnings, %ld crossings, %ld nodes rolled back\n", r.overloaded,
            warnings, r.max_crossings, r.rollbacks);
     assert_int_equal(r.failed, 0);
     assert_int_equal(r.overloaded, 1);
     assert_int_equal(warnings, 1);
     assert_int_equal(r.max_crossings, 0);
-    drape_world_destroy(world);
-    free(memory);
-    free(scene);
-    free(workspace);
+    destroy_crumpled(&c);
 }
 
 /* ---- 3. a sheet folded over a rod, its halves pushed together ---- */
