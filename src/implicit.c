@@ -19,11 +19,12 @@
  * regular grid (rediscretised coarse levels, damped block-Jacobi smoothing, bilinear transfer),
  * whose iteration count does not grow with the grid (measured against block-Jacobi PCG in
  * docs/implicit.md, which needs 3 to 6 times the iterations at 100 x 100 and more as the
- * grid grows). Newton stops when |grad P| falls below newton_tolerance times the largest of the
- * initial gradient, the external load and the momentum term |M v_n| / h; CG when its relative
- * residual falls below solver_tolerance (an inexact Newton: a loose CG solve still gives a
- * descent direction). The iterate starts from x_n + h v_n, the previous step's velocity (a
- * warm start: at steady state the first gradient is already small). */
+ * grid grows). Newton stops when its decrement sqrt(grad . H^-1 grad) falls below newton_tolerance
+ * times the step's energy scale (docs/implicit.md, "Stopping"); CG when its relative residual
+ * falls below solver_tolerance (an inexact Newton: a loose CG solve still gives a descent
+ * direction). The iterate starts from x_n + h (2 v_n - v_n-1), the path at constant
+ * acceleration, or from x_n + h v_n when that has the lower potential (a warm start: at steady
+ * state the first gradient is already small). */
 #include "implicit.h"
 
 #include "constraints.h"
@@ -990,6 +991,18 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
     return rest;
 }
 
+/* The free nodes at x_n + h v_n (extrapolate 0) or at x_n + h (2 v_n - v_n-1) (extrapolate 1;
+ * xk holds v_n-1 until the line search). */
+static void start_from(surface* s, const implicit_level* lv, drape_real h, int extrapolate)
+{
+    const implicit_state* st = s->implicit;
+    drape_real* const x[3] = {s->x, s->y, s->z};
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < s->count; ++i)
+            if (lv->free[i] != 0)
+                x[a][i] = st->xn[a][i] + h * (extrapolate ? 2 * st->vn[a][i] - st->xk[a][i] : st->vn[a][i]);
+}
+
 /* The system's per-level data at the current iterate. */
 static void build_system(const drape_world* world, surface* s, uint32_t effects, drape_real h, int curvature)
 {
@@ -1097,11 +1110,20 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         for (int32_t i = 0; i < s->count; ++i) st->fext[a][i] += f[i];
     }
     mark_held(world, s, effects, lv);
-    /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration; held nodes stay where
-     * the pins put them for t + h (their targets: a moving pin is already at its end of the substep). */
-    for (int a = 0; a < 3; ++a)
-        for (int32_t i = 0; i < s->count; ++i)
-            if (lv->free[i] != 0) x[a][i] = st->xn[a][i] + h * (2 * st->vn[a][i] - st->xk[a][i]);
+    /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration, unless x_n + h v_n
+     * has the lower potential: after a step that stopped short of the tolerance, v_n carries its
+     * error and the extrapolation doubles it, and at one Newton step a frame that grew without
+     * bound (the hanging square gained 1e19 J in 2 s, each step within the guard's bound).
+     * Held nodes stay where the pins put them for t + h (their targets: a moving pin is already at
+     * its end of the substep). */
+    start_from(s, lv, h, 0);
+    const double plain = stress_pass(&work, parallel, pass_flags) + potential_rest(world, s, effects, h);
+    start_from(s, lv, h, 1);
+    double energy = stress_pass(&work, parallel, pass_flags);
+    if (!(energy + potential_rest(world, s, effects, h) <= plain)) {
+        start_from(s, lv, h, 0);
+        energy = stress_pass(&work, parallel, pass_flags);
+    }
 
     /* The energy scale of the step: twice the kinetic energy at t plus the energy a free fall
      * under the external forces gains over h, sum (|m v_n|^2 + h^2 |f_ext|^2) / m. */
@@ -1111,7 +1133,6 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             const double mv = (double)st->vn[a][i] / (double)s->inv_mass[i], hf = (double)h * (double)st->fext[a][i];
             scale += (double)lv->free[i] * (mv * mv + hf * hf) * (double)s->inv_mass[i];
         }
-    double energy = stress_pass(&work, parallel, pass_flags);
     drape_integrator_run_bands(world, s, parallel, gather_task, &work);
     double grad2 = 0;
     double potential = energy + gradient(world, s, effects, h, &grad2);

@@ -127,6 +127,44 @@ static void undamped_sheet_never_gains_energy(void** state)
     }
 }
 
+/* One or two Newton steps a frame (a game's budget, every step unconverged): the sheet swings,
+ * bounded. It used to start each solve from the path extrapolated at constant acceleration, which
+ * doubled the previous step's error: at one Newton step a frame the 32 x 32 square gained 1e19 J in
+ * 2 s, every step inside the guard's bound. Two Newton steps a frame still gain energy (0.88 of
+ * the swing at most here, printed; docs/implicit.md): only one step's bound is checked. */
+static void one_newton_step_a_frame_stays_bounded(void** state)
+{
+    (void)state;
+    const double swing = 0.2 * 1.5 * 1.5 * 9.8 * 0.75;
+    for (int32_t iterations = 1; iterations <= 2; ++iterations) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_surface_def def = hanging_def(32, 1000);
+        def.newton_iterations = iterations;
+        def.material.damping = 0;
+        for (int a = 0; a < 3; ++a) def.material.coupling[a] = 0;
+        drape_surface_id id;
+        assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+        pin_corners(tw.world, id, 32);
+        drape_energy e;
+        assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
+        const double start = e.kinetic + e.internal + e.gravity;
+        double most = start;
+        for (int step = 0; step < 240; ++step) {
+            assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+            assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
+            const double total = e.kinetic + e.internal + e.gravity;
+            most = total > most ? total : most;
+        }
+        printf("  %d Newton step(s) a frame: most total energy %.4g J over 4 s (start %.4g, swing %.4g)\n", iterations,
+               most, start, swing);
+        assert_true(isfinite(most));
+        if (iterations == 1) assert_true(most <= start + 1e-3 * swing);
+        test_world_free(&tw);
+    }
+}
+
 static int32_t last_warning;
 static void remember_warning(int32_t severity, int32_t message, const char* text, void* user)
 {
@@ -336,6 +374,7 @@ int main(void)
         cmocka_unit_test(stiff_32_is_stable_at_frame_rate),
         cmocka_unit_test(stiff_100_is_stable_at_frame_rate),
         cmocka_unit_test(undamped_sheet_never_gains_energy),
+        cmocka_unit_test(one_newton_step_a_frame_stays_bounded),
         cmocka_unit_test(unconverged_steps_are_counted_and_logged),
         cmocka_unit_test(semi_implicit_reports_unconverged_substeps),
         cmocka_unit_test(implicit_surfaces_fit_the_memory_bound),
