@@ -350,7 +350,8 @@ typedef struct drape_surface_def {
     uint32_t internal_value; ///< set by drape_default_surface_def(); do not touch
     /* 0.3 */
     drape_real newton_tolerance; ///< implicit only: Newton stops when |grad| <= this times its scale, in (0, 1) (default 1e-2)
-    int32_t newton_iterations;   ///< implicit only: Newton steps at most per substep, 1 to 1000 (default 10)
+    int32_t newton_iterations;   ///< implicit only: Newton steps at most per substep, 1 to 1000 (default 10); 1 is a
+                                 ///< game's budget (docs/implicit.md, "Few Newton steps"), 2 can gain energy
     int32_t self_collision; ///< 1: the surface does not pass through itself (docs/self-collision.md): after every step
                             ///< no two of its triangles that share no node intersect, and nodes keep about
                             ///< material.thickness from the triangles around other nodes; 0 (default): off, free. (0.3)
