@@ -398,7 +398,6 @@ static void load(const drape_real* x, const drape_real* y, const drape_real* z, 
     p[2] = z[i];
 }
 
-
 /* Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5) as the
  * barycentric weights w of a, b, c. */
 static void closest_on_triangle(const drape_real p[3], const drape_real a[3], const drape_real b[3],
