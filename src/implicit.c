@@ -37,6 +37,9 @@
 
 #include <math.h>
 #include <string.h>
+#ifdef CLAMP_DEBUG
+#include <stdio.h>
+#endif
 
 /* Smoothing of the V-cycle: damped block Jacobi, NU sweeps before and after the coarse
  * correction (the same both sides, so the preconditioner is symmetric as CG needs), OMEGA below
@@ -192,6 +195,7 @@ void drape_implicit_init(surface* s)
 {
     implicit_state* st = s->implicit;
     for (int a = 0; a < 3; ++a) memset(st->vn[a], 0, sizeof(drape_real) * (size_t)s->count);
+    st->extrapolate = 0;
     for (int32_t L = 0; L < st->level_count; ++L) {
         implicit_level* lv = &st->level[L];
         if (L == 0) {
@@ -426,95 +430,160 @@ static void level_apply(const implicit_level* lv, const surface_coefficients* co
     }
 }
 
-/* Adds c * outer(x, y) (symmetric part, as 6 entries) to a block. */
-static inline void block_add(drape_real* blk, drape_real c, const drape_real* x, const drape_real* y)
+/* The diagonal blocks are summed term by term: each node's 6 entries of one term into T, then
+ * added row by row where the term's differences reach, in loops along the rows that vectorise
+ * (the node-by-node scatter took a fifth of a one-Newton-step frame). The entries of a symmetric
+ * 3x3 block: xx xy xz yy yz zz. */
+static const int block_row[6] = {0, 0, 0, 1, 1, 2}, block_column[6] = {0, 1, 2, 1, 2, 2};
+
+/* out[p] and out[p + 1] += w t[k] (times wk[k] when given), p = min(k, m - 2): a first difference
+ * along a row. (Each loop writes every entry once, so that it vectorises.) */
+static void add_row_pairs(drape_real* out, const drape_real* t, const drape_real* wk, drape_real w, int32_t m)
 {
-    blk[0] += c * x[0] * y[0];
-    blk[1] += c * (x[0] * y[1] + x[1] * y[0]) / 2;
-    blk[2] += c * (x[0] * y[2] + x[2] * y[0]) / 2;
-    blk[3] += c * x[1] * y[1];
-    blk[4] += c * (x[1] * y[2] + x[2] * y[1]) / 2;
-    blk[5] += c * x[2] * y[2];
+    DRAPE_SIMD_LOOP("omp simd")
+    for (int32_t k = 0; k < m - 1; ++k) out[k] += w * (wk ? wk[k] : 1) * t[k];
+    DRAPE_SIMD_LOOP("omp simd")
+    for (int32_t k = 0; k < m - 1; ++k) out[k + 1] += w * (wk ? wk[k] : 1) * t[k];
+    const drape_real last = w * (wk ? wk[m - 1] : 1) * t[m - 1];
+    out[m - 2] += last;
+    out[m - 1] += last;
 }
 
-static inline void block_scatter(const implicit_level* lv, int32_t j, const drape_real* blk, drape_real scale)
+/* out[c - 1], out[c], out[c + 1] += (1, 4, 1) wk[k] t[k], c = clamp(k, 1, m - 2): a second
+ * difference along a row. */
+static void add_row_triples(drape_real* out, const drape_real* t, const drape_real* wk, int32_t m)
 {
-    for (int e = 0; e < 6; ++e) lv->inv_block[e][j] += scale * blk[e];
+    DRAPE_SIMD_LOOP("omp simd")
+    for (int32_t k = 1; k < m - 1; ++k) out[k - 1] += wk[k] * t[k];
+    DRAPE_SIMD_LOOP("omp simd")
+    for (int32_t k = 1; k < m - 1; ++k) out[k] += 4 * wk[k] * t[k];
+    DRAPE_SIMD_LOOP("omp simd")
+    for (int32_t k = 1; k < m - 1; ++k) out[k + 1] += wk[k] * t[k];
+    const int32_t ends[2] = {0, m - 1};
+    for (int end = 0; end < 2; ++end) {
+        const int32_t k = ends[end], c = clamp_index(k, 1, m - 2);
+        const drape_real x = wk[k] * t[k];
+        out[c - 1] += x;
+        out[c] += 4 * x;
+        out[c + 1] += x;
+    }
 }
 
-/* The 3x3 diagonal blocks of A, inverted in place (0 on held nodes). */
+/* out[k] += w t[k] over a row. */
+static void add_row(drape_real* out, const drape_real* t, drape_real w, int32_t m)
+{
+    DRAPE_SIMD_LOOP("omp simd")
+    for (int32_t k = 0; k < m; ++k) out[k] += w * t[k];
+}
+
+/* The 3x3 diagonal blocks of A, inverted in place (0 on held nodes). Uses the level's u and r
+ * (for T) and b (per-column weights), free until the solve. */
 static void level_blocks(const implicit_level* lv, const surface_coefficients* co, int curvature, drape_real h)
 {
     const int32_t m = lv->m, n = lv->n;
-    for (int e = 0; e < 6; ++e) memset(lv->inv_block[e], 0, sizeof(drape_real) * (size_t)lv->count);
+    drape_real* const* B = lv->inv_block;
+    drape_real* const T[6] = {lv->u[0], lv->u[1], lv->u[2], lv->r[0], lv->r[1], lv->r[2]};
+    drape_real* const e1s = lv->b[0]; /* (w1 / h1)^2 per column */
+    drape_real* const w11 = lv->b[1]; /* psi0 (w11 / h1^2)^2 per column */
+    for (int e = 0; e < 6; ++e) memset(B[e], 0, sizeof(drape_real) * (size_t)lv->count);
     const drape_real h2 = h * h;
+    for (int32_t k = 0; k < m; ++k) {
+        const drape_real e1 = lv->inv_h1 * lv->w1[k], e11 = lv->inv_h1 * lv->inv_h1 * lv->w11[k];
+        e1s[k] = e1 * e1;
+        w11[k] = co->psi[0] * e11 * e11;
+    }
+    /* D1 = (r[p + 1] - r[p]) e1 at every node: 8 A Phi0 a1 a1^T + 2 A Phi1 a2 a2^T + A t1 I, times e1^2, on [p] and [p + 1]. */
     for (int32_t l = 0; l < n; ++l) {
-        for (int32_t k = 0; k < m; ++k) {
-            node_stencil st;
-            stencil_at(lv, k, l, &st);
-            const int32_t i = k + m * l, p = st.p, c = st.c;
-            const drape_real A = st.area;
-            const drape_real a1[3] = {lv->a1[0][i], lv->a1[1][i], lv->a1[2][i]};
-            const drape_real a2[3] = {lv->a2[0][i], lv->a2[1][i], lv->a2[2][i]};
-            const drape_real ident[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-            drape_real h11[6] = {0, 0, 0, 0, 0, 0}, h22[6] = {0, 0, 0, 0, 0, 0}, h12[6] = {0, 0, 0, 0, 0, 0};
-            block_add(h11, 8 * A * co->phi[0], a1, a1);
-            block_add(h11, 2 * A * co->phi[1], a2, a2);
-            block_add(h22, 2 * A * co->phi[1], a1, a1);
-            block_add(h22, 8 * A * co->phi[2], a2, a2);
-            for (int a = 0; a < 3; ++a) {
-                block_add(h11, A * lv->t1[i], ident[a], ident[a]);
-                block_add(h22, A * lv->t2[i], ident[a], ident[a]);
+        const int32_t row = m * l;
+        for (int e = 0; e < 6; ++e) {
+            const int ra = block_row[e], ca = block_column[e];
+            const drape_real* a1r = lv->a1[ra] + row, *a1c = lv->a1[ca] + row, *a2r = lv->a2[ra] + row, *a2c = lv->a2[ca] + row;
+            drape_real* t = T[e] + row;
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t k = 0; k < m; ++k) {
+                const drape_real A = lv->area1[k] * lv->area2[l];
+                t[k] = 8 * A * co->phi[0] * a1r[k] * a1c[k] + 2 * A * co->phi[1] * a2r[k] * a2c[k] +
+                       (ra == ca ? A * lv->t1[row + k] : 0);
             }
-            /* H12 + H21 = 2 A Phi12 (a2 a1^T + a1 a2^T) */
-            block_add(h12, 4 * A * co->phi[1], a1, a2);
-            const drape_real e1s = st.e1 * st.e1, e2s = st.e2 * st.e2;
-            /* D1 touches [p] and [p + 1] of row l, D2 [k] of rows q and q + 1; the node itself is in both. */
-            block_scatter(lv, p + st.row, h11, e1s);
-            block_scatter(lv, p + 1 + st.row, h11, e1s);
-            block_scatter(lv, k + st.rq, h22, e2s);
-            block_scatter(lv, k + st.rq + m, h22, e2s);
-            const drape_real c1 = (p == k) ? -st.e1 : st.e1, c2 = (k + st.rq == i) ? -st.e2 : st.e2;
-            block_scatter(lv, i, h12, c1 * c2);
-            if (!curvature) continue;
-            const drape_real nrm[3] = {lv->nn[0][i], lv->nn[1][i], lv->nn[2][i]};
-            drape_real nn[6] = {0, 0, 0, 0, 0, 0};
-            block_add(nn, 2 * A, nrm, nrm);
-            const drape_real w11 = co->psi[0] * st.e11 * st.e11, w22 = co->psi[2] * st.e22 * st.e22;
-            const drape_real w12 = co->psi[1] * st.e12 * st.e12;
-            block_scatter(lv, c - 1 + st.row, nn, w11);
-            block_scatter(lv, c + st.row, nn, 4 * w11);
-            block_scatter(lv, c + 1 + st.row, nn, w11);
-            block_scatter(lv, k + st.rd - m, nn, w22);
-            block_scatter(lv, k + st.rd, nn, 4 * w22);
-            block_scatter(lv, k + st.rd + m, nn, w22);
-            block_scatter(lv, p + st.rq, nn, w12);
-            block_scatter(lv, p + 1 + st.rq, nn, w12);
-            block_scatter(lv, p + st.rq + m, nn, w12);
-            block_scatter(lv, p + 1 + st.rq + m, nn, w12);
+            add_row_pairs(B[e] + row, t, e1s, 1, m);
         }
     }
+    /* D2 = (r[q + 1] - r[q]) e2: 2 A Phi1 a1 a1^T + 8 A Phi2 a2 a2^T + A t2 I, times e2^2, on rows q and q + 1. */
+    for (int32_t l = 0; l < n; ++l) {
+        const int32_t row = m * l, q = l < n - 1 ? l : n - 2;
+        const drape_real e2 = lv->inv_h2 * lv->w2[l], e2s = e2 * e2;
+        for (int e = 0; e < 6; ++e) {
+            const int ra = block_row[e], ca = block_column[e];
+            const drape_real* a1r = lv->a1[ra] + row, *a1c = lv->a1[ca] + row, *a2r = lv->a2[ra] + row, *a2c = lv->a2[ca] + row;
+            drape_real* t = T[e] + row;
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t k = 0; k < m; ++k) {
+                const drape_real A = lv->area1[k] * lv->area2[l];
+                t[k] = 2 * A * co->phi[1] * a1r[k] * a1c[k] + 8 * A * co->phi[2] * a2r[k] * a2c[k] +
+                       (ra == ca ? A * lv->t2[row + k] : 0);
+            }
+            add_row(B[e] + m * q, t, e2s, m);
+            add_row(B[e] + m * (q + 1), t, e2s, m);
+        }
+    }
+    /* The shear couples D1 and D2 at the node itself: 2 A Phi1 (a2 a1^T + a1 a2^T), times the signs
+     * of the node in each difference (-1 where it is p, or the row q). */
+    for (int32_t l = 0; l < n; ++l) {
+        const int32_t row = m * l;
+        const drape_real e2 = lv->inv_h2 * lv->w2[l], c2 = l < n - 1 ? -e2 : e2;
+        for (int e = 0; e < 6; ++e) {
+            const int ra = block_row[e], ca = block_column[e];
+            const drape_real* a1r = lv->a1[ra] + row, *a1c = lv->a1[ca] + row, *a2r = lv->a2[ra] + row, *a2c = lv->a2[ca] + row;
+            drape_real* out = B[e] + row;
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t k = 0; k < m; ++k) {
+                const drape_real A = lv->area1[k] * lv->area2[l], e1 = lv->inv_h1 * lv->w1[k], c1 = k < m - 1 ? -e1 : e1;
+                out[k] += c1 * c2 * (2 * A * co->phi[1] * (a1r[k] * a2c[k] + a1c[k] * a2r[k]));
+            }
+        }
+    }
+    if (curvature) {
+        /* The curvature: 2 A n n^T on the second differences' nodes, with weights psi (e11^2, e22^2,
+         * e12^2) and (1, 4, 1) along each second difference, 1 on the mixed one's four nodes. */
+        for (int32_t l = 0; l < n; ++l) {
+            const int32_t row = m * l, q = l < n - 1 ? l : n - 2, d = clamp_index(l, 1, n - 2);
+            const drape_real e2 = lv->inv_h2 * lv->w2[l], e22 = lv->inv_h2 * lv->inv_h2 * lv->w22[l];
+            const drape_real w22 = co->psi[2] * e22 * e22, w12 = co->psi[1] * e2 * e2;
+            for (int e = 0; e < 6; ++e) {
+                const drape_real* nr = lv->nn[block_row[e]] + row, *nc = lv->nn[block_column[e]] + row;
+                drape_real* t = T[e] + row;
+                DRAPE_SIMD_LOOP("omp simd")
+                for (int32_t k = 0; k < m; ++k) t[k] = 2 * lv->area1[k] * lv->area2[l] * nr[k] * nc[k];
+                add_row_triples(B[e] + row, t, w11, m);
+                add_row(B[e] + m * (d - 1), t, w22, m);
+                add_row(B[e] + m * d, t, 4 * w22, m);
+                add_row(B[e] + m * (d + 1), t, w22, m);
+                /* e12^2 = e1^2 e2^2 */
+                add_row_pairs(B[e] + m * q, t, e1s, w12, m);
+                add_row_pairs(B[e] + m * (q + 1), t, e1s, w12, m);
+            }
+        }
+    }
+    /* Tethers on level 0; elsewhere the same loop adds 0 (tk 0, any array as direction), so that
+     * it stays one loop without branches. */
+    const int tethers = lv->fine && lv->tethered;
+    const drape_real* const tk_of = tethers ? lv->tether_k : lv->diag;
+    const drape_real* const td[3] = {tethers ? lv->tether_dir[0] : lv->nn[0], tethers ? lv->tether_dir[1] : lv->nn[1],
+                                     tethers ? lv->tether_dir[2] : lv->nn[2]};
+    const double tethered = tethers ? 1 : 0;
+    DRAPE_SIMD_LOOP("omp simd")
     for (int32_t i = 0; i < lv->count; ++i) {
         double b[6];
         for (int e = 0; e < 6; ++e) b[e] = (double)h2 * (double)lv->inv_block[e][i];
         const double nrm[3] = {(double)lv->nn[0][i], (double)lv->nn[1][i], (double)lv->nn[2][i]};
         const double fl = (double)lv->fluid[i], dg = (double)lv->diag[i];
-        b[0] += dg + fl * nrm[0] * nrm[0];
-        b[1] += fl * nrm[0] * nrm[1];
-        b[2] += fl * nrm[0] * nrm[2];
-        b[3] += dg + fl * nrm[1] * nrm[1];
-        b[4] += fl * nrm[1] * nrm[2];
-        b[5] += dg + fl * nrm[2] * nrm[2];
-        if (lv->fine && lv->tethered && lv->tether_k[i] != 0) {
-            const double tk = (double)lv->tether_k[i];
-            const double t[3] = {(double)lv->tether_dir[0][i], (double)lv->tether_dir[1][i], (double)lv->tether_dir[2][i]};
-            b[0] += tk * t[0] * t[0];
-            b[1] += tk * t[0] * t[1];
-            b[2] += tk * t[0] * t[2];
-            b[3] += tk * t[1] * t[1];
-            b[4] += tk * t[1] * t[2];
-            b[5] += tk * t[2] * t[2];
-        }
+        const double tk = tethered * (double)tk_of[i], t[3] = {(double)td[0][i], (double)td[1][i], (double)td[2][i]};
+        b[0] += dg + fl * nrm[0] * nrm[0] + tk * t[0] * t[0];
+        b[1] += fl * nrm[0] * nrm[1] + tk * t[0] * t[1];
+        b[2] += fl * nrm[0] * nrm[2] + tk * t[0] * t[2];
+        b[3] += dg + fl * nrm[1] * nrm[1] + tk * t[1] * t[1];
+        b[4] += fl * nrm[1] * nrm[2] + tk * t[1] * t[2];
+        b[5] += dg + fl * nrm[2] * nrm[2] + tk * t[2] * t[2];
         /* Inverse of the symmetric [[b0 b1 b2] [b1 b3 b4] [b2 b4 b5]] by cofactors. */
         const double c0 = b[3] * b[5] - b[4] * b[4], c1 = b[2] * b[4] - b[1] * b[5], c2 = b[1] * b[4] - b[2] * b[3];
         const double det = b[0] * c0 + b[1] * c1 + b[2] * c2;
@@ -855,6 +924,7 @@ static void tether_system(const surface* s, implicit_level* lv)
     for (int32_t i = 0; i < s->count; ++i) {
         drape_real dir[3], d, L;
         lv->tether_k[i] = 0;
+        for (int a = 0; a < 3; ++a) lv->tether_dir[a][i] = 0; /* level_blocks reads every node's */
         if (lv->free[i] == 0 || !tether_excess(s, i, dir, &d, &L)) continue;
         const drape_real k = TETHER_INERTIA / s->inv_mass[i];
         lv->diag[i] += k * (1 - L / d);
@@ -888,6 +958,7 @@ double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, ui
     /* The normals of the state at t: the fluid's, fixed for the step. */
     st->wide = flags & MODEL_WIDE;
     const double internal = stress_pass(&work, parallel, flags);
+    st->internal_start = internal;
     if (save) *kinetic = drape_guard_kinetic(s);
     const size_t bytes = sizeof(drape_real) * (size_t)s->count;
     /* The state at the start of this substep (the guard's backup holds the step's start). */
@@ -911,58 +982,62 @@ double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, ui
     return internal;
 }
 
+/* Sums over the nodes run in SUM_LANES fixed lanes (node i in lane i % SUM_LANES), added up in a
+ * fixed order at the end: the same result at every thread count and vector width, without one
+ * chain of dependent additions as long as the grid. */
+#define SUM_LANES 8
+
+static double lanes_total(const double lane[SUM_LANES])
+{
+    return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+}
+
 /* The gradient of the incremental potential at x (from the internal force in fx, fy, fz) into
- * grad, zero on held nodes; returns P(x) - E(x) (the terms besides the internal energy). */
-static double gradient(const drape_world* world, surface* s, uint32_t effects, drape_real h, double* grad_norm2)
+ * grad, zero on held nodes. */
+static void gradient(const drape_world* world, surface* s, uint32_t effects, drape_real h)
 {
     implicit_state* st = s->implicit;
     const implicit_level* lv = &st->level[0];
     const int32_t m = s->m;
-    const drape_real* const x[3] = {s->x, s->y, s->z};
-    const drape_real* const* xn = (const drape_real* const*)st->xn;
-    const drape_real* const* vn = (const drape_real* const*)st->vn;
-    const drape_real* const f[3] = {s->fx, s->fy, s->fz};
-    const drape_real* const nt[3] = {s->nx, s->ny, s->nz};
     const drape_real gamma = (effects & EFFECT_DAMPING) ? s->material.damping : 0;
     const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
     const drape_real* u = world->fluid_velocity;
     const drape_real inv_h = 1 / h, inv_h2 = inv_h * inv_h;
-    const int tethered = tethers_in_solve(s, effects);
-    double rest = 0, norm2 = 0;
-    for (int32_t i = 0; i < s->count; ++i) {
-        if (lv->free[i] == 0) {
-            for (int a = 0; a < 3; ++a) st->grad[a][i] = 0;
-            continue;
+    for (int32_t l = 0; l < s->n; ++l) {
+        const int32_t row = m * l;
+        const drape_real* x = s->x + row, *y = s->y + row, *z = s->z + row;
+        const drape_real* xn0 = st->xn[0] + row, *xn1 = st->xn[1] + row, *xn2 = st->xn[2] + row;
+        const drape_real* vn0 = st->vn[0] + row, *vn1 = st->vn[1] + row, *vn2 = st->vn[2] + row;
+        const drape_real* n0 = s->nx + row, *n1 = s->ny + row, *n2 = s->nz + row, *keep = lv->free + row;
+        const drape_real* inv_mass = s->inv_mass + row;
+        const drape_real* f[3] = {s->fx + row, s->fy + row, s->fz + row};
+        const drape_real* fe[3] = {st->fext[0] + row, st->fext[1] + row, st->fext[2] + row};
+        drape_real* g[3] = {st->grad[0] + row, st->grad[1] + row, st->grad[2] + row};
+        DRAPE_SIMD_LOOP("omp simd")
+        for (int32_t k = 0; k < m; ++k) {
+            const drape_real mass = 1 / inv_mass[k], area = s->area1[k] * s->area2[l];
+            const drape_real dx[3] = {x[k] - xn0[k], y[k] - xn1[k], z[k] - xn2[k]};
+            const drape_real di[3] = {dx[0] - h * vn0[k], dx[1] - h * vn1[k], dx[2] - h * vn2[k]};
+            const drape_real nt[3] = {n0[k], n1[k], n2[k]};
+            const drape_real along = nt[0] * (dx[0] - h * u[0]) + nt[1] * (dx[1] - h * u[1]) + nt[2] * (dx[2] - h * u[2]);
+            for (int a = 0; a < 3; ++a)
+                g[a][k] = keep[k] * (mass * inv_h2 * di[a] + gamma * area * inv_h * dx[a] + nu * area * inv_h * along * nt[a] -
+                                     f[a][k] - fe[a][k]);
         }
-        const drape_real mass = 1 / s->inv_mass[i], area = s->area1[i % m] * s->area2[i / m];
-        drape_real dx[3], di[3];
-        for (int a = 0; a < 3; ++a) {
-            dx[a] = x[a][i] - xn[a][i];
-            di[a] = dx[a] - h * vn[a][i];
-        }
-        const drape_real along = nt[0][i] * (dx[0] - h * u[0]) + nt[1][i] * (dx[1] - h * u[1]) + nt[2][i] * (dx[2] - h * u[2]);
-        double node = 0;
-        drape_real pull[3] = {0, 0, 0};
-        if (tethered) node += tether_energy(s, i, h, pull);
-        for (int a = 0; a < 3; ++a) {
-            const drape_real g = mass * inv_h2 * di[a] + gamma * area * inv_h * dx[a] + nu * area * inv_h * along * nt[a][i] -
-                                 f[a][i] - st->fext[a][i] + pull[a];
-            st->grad[a][i] = g;
-            norm2 += (double)g * (double)g;
-            node += 0.5 * (double)(mass * inv_h2) * (double)di[a] * (double)di[a] +
-                    0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] - (double)st->fext[a][i] * (double)dx[a];
-        }
-        node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
-        rest += node;
     }
-    *grad_norm2 = norm2;
-    return rest;
+    if (!tethers_in_solve(s, effects)) return;
+    for (int32_t i = 0; i < s->count; ++i) {
+        drape_real pull[3] = {0, 0, 0};
+        if (lv->free[i] != 0 && tether_energy(s, i, h, pull) > 0)
+            for (int a = 0; a < 3; ++a) st->grad[a][i] += pull[a];
+    }
 }
 
-/* P(x) - E(x) without the gradient (for the line search). */
+/* P(x) - E(x): the incremental potential's terms besides the internal energy. */
 static double potential_rest(const drape_world* world, const surface* s, uint32_t effects, drape_real h)
 {
-    const implicit_level* lv = &s->implicit->level[0];
+    const implicit_state* st = s->implicit;
+    const implicit_level* lv = &st->level[0];
     const int32_t m = s->m;
     const drape_real gamma = (effects & EFFECT_DAMPING) ? s->material.damping : 0;
     const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
@@ -970,25 +1045,26 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
     const drape_real* const x[3] = {s->x, s->y, s->z};
     const drape_real inv_h = 1 / h, inv_h2 = inv_h * inv_h;
     const int tethered = tethers_in_solve(s, effects);
-    double rest = 0;
-    for (int32_t i = 0; i < s->count; ++i) {
-        if (lv->free[i] == 0) continue;
-        const drape_real mass = 1 / s->inv_mass[i], area = s->area1[i % m] * s->area2[i / m];
-        drape_real dx[3];
-        double node = 0;
-        for (int a = 0; a < 3; ++a) {
-            dx[a] = x[a][i] - s->implicit->xn[a][i];
-            const drape_real di = dx[a] - h * s->implicit->vn[a][i];
-            node += 0.5 * (double)(mass * inv_h2) * (double)di * (double)di +
-                    0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] -
-                    (double)s->implicit->fext[a][i] * (double)dx[a];
+    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (int32_t l = 0; l < s->n; ++l)
+        for (int32_t k = 0; k < m; ++k) {
+            const int32_t i = k + m * l;
+            if (lv->free[i] == 0) continue;
+            const drape_real mass = 1 / s->inv_mass[i], area = s->area1[k] * s->area2[l];
+            drape_real dx[3];
+            double node = 0;
+            for (int a = 0; a < 3; ++a) {
+                dx[a] = x[a][i] - st->xn[a][i];
+                const drape_real di = dx[a] - h * st->vn[a][i];
+                node += 0.5 * (double)(mass * inv_h2) * (double)di * (double)di +
+                        0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] - (double)st->fext[a][i] * (double)dx[a];
+            }
+            const drape_real along = s->nx[i] * (dx[0] - h * u[0]) + s->ny[i] * (dx[1] - h * u[1]) + s->nz[i] * (dx[2] - h * u[2]);
+            node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
+            if (tethered) node += tether_energy(s, i, h, NULL);
+            lane[i % SUM_LANES] += node;
         }
-        const drape_real along = s->nx[i] * (dx[0] - h * u[0]) + s->ny[i] * (dx[1] - h * u[1]) + s->nz[i] * (dx[2] - h * u[2]);
-        node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
-        if (tethered) node += tether_energy(s, i, h, NULL);
-        rest += node;
-    }
-    return rest;
+    return lanes_total(lane);
 }
 
 /* The free nodes at x_n + h v_n (extrapolate 0) or at x_n + h (2 v_n - v_n-1) (extrapolate 1;
@@ -1012,11 +1088,13 @@ static void build_system(const drape_world* world, surface* s, uint32_t effects,
     const drape_real gamma = (effects & EFFECT_DAMPING) ? s->material.damping : 0;
     const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
     freeze_fine(s, lv);
-    for (int32_t i = 0; i < s->count; ++i) {
-        const drape_real area = s->area1[i % m] * s->area2[i / m];
-        lv->diag[i] = 1 / s->inv_mass[i] + h * gamma * area;
-        lv->fluid[i] = h * nu * area;
-    }
+    for (int32_t l = 0; l < s->n; ++l)
+        for (int32_t k = 0; k < m; ++k) {
+            const int32_t i = k + m * l;
+            const drape_real area = s->area1[k] * s->area2[l];
+            lv->diag[i] = 1 / s->inv_mass[i] + h * gamma * area;
+            lv->fluid[i] = h * nu * area;
+        }
     /* The fluid's direction is the normal at t. The operator has one normal a node: with the
      * curvature terms it is the iterate's (which moves little within a step), else the one at t. */
     if (nu > 0 && !curvature)
@@ -1037,10 +1115,10 @@ static void build_system(const drape_world* world, surface* s, uint32_t effects,
 
 static double dot_free(const implicit_level* lv, drape_real* const a[3], drape_real* const b[3])
 {
-    double sum = 0;
+    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
     for (int c = 0; c < 3; ++c)
-        for (int32_t i = 0; i < lv->count; ++i) sum += (double)a[c][i] * (double)b[c][i];
-    return sum;
+        for (int32_t i = 0; i < lv->count; ++i) lane[i % SUM_LANES] += (double)a[c][i] * (double)b[c][i];
+    return lanes_total(lane);
 }
 
 /* PCG on A dx = rhs (rhs in level 0's b on entry); returns the iterations, the relative residual
@@ -1088,6 +1166,46 @@ static int32_t solve(surface* s, int curvature, drape_real h, double* relative)
     return iterations;
 }
 
+/* The step's energy K + E + T - f_ext . x over the free nodes (T: the tethers' energy in the
+ * solve), with E the internal energy given and K from the velocities v. */
+static double step_energy(const surface* s, const implicit_level* lv, uint32_t effects, drape_real h, double internal,
+                          drape_real* const v[3])
+{
+    const implicit_state* st = s->implicit;
+    const drape_real* const x[3] = {s->x, s->y, s->z};
+    const int tethered = tethers_in_solve(s, effects);
+    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (int32_t i = 0; i < s->count; ++i) {
+        if (lv->free[i] == 0) continue;
+        double node = 0;
+        for (int a = 0; a < 3; ++a)
+            node += 0.5 * (double)v[a][i] * (double)v[a][i] / (double)s->inv_mass[i] - (double)st->fext[a][i] * (double)x[a][i];
+        if (tethered) node += tether_energy(s, i, h, NULL);
+        lane[i % SUM_LANES] += node;
+    }
+    return internal + lanes_total(lane);
+}
+
+/* The most work the fluid's wind can do on the free nodes over the step, at the end velocities:
+ * its power is nu A (n . u)(n . v) less the drag nu A (n . v)^2. */
+static double wind_work(const drape_world* world, const surface* s, const implicit_level* lv, uint32_t effects, drape_real h)
+{
+    const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
+    const drape_real* u = world->fluid_velocity;
+    if (!(nu > 0) || (u[0] == 0 && u[1] == 0 && u[2] == 0)) return 0;
+    double work = 0;
+    for (int32_t l = 0; l < s->n; ++l)
+        for (int32_t k = 0; k < s->m; ++k) {
+            const int32_t i = k + s->m * l;
+            if (lv->free[i] == 0) continue;
+            const double area = (double)(s->area1[k] * s->area2[l]);
+            const double nu_n = (double)(s->nx[i] * u[0] + s->ny[i] * u[1] + s->nz[i] * u[2]);
+            const double nv = (double)(s->nx[i] * s->vx[i] + s->ny[i] * s->vy[i] + s->nz[i] * s->vz[i]);
+            work += (double)nu * area * fabs(nu_n * nv);
+        }
+    return (double)h * work;
+}
+
 void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel)
 {
     implicit_state* st = s->implicit;
@@ -1110,33 +1228,33 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         for (int32_t i = 0; i < s->count; ++i) st->fext[a][i] += f[i];
     }
     mark_held(world, s, effects, lv);
-    /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration, unless x_n + h v_n
-     * has the lower potential: after a step that stopped short of the tolerance, v_n carries its
-     * error and the extrapolation doubles it, and at one Newton step a frame that grew without
-     * bound (the hanging square gained 1e19 J in 2 s, each step within the guard's bound).
-     * Held nodes stay where the pins put them for t + h (their targets: a moving pin is already at
-     * its end of the substep). */
-    start_from(s, lv, h, 0);
-    const double plain = stress_pass(&work, parallel, pass_flags) + potential_rest(world, s, effects, h);
-    start_from(s, lv, h, 1);
+    /* The energy at t, with moving held nodes already at t + h (the work their move did). */
+    const double start_energy =
+        step_energy(s, lv, effects, h, s->pins_moving ? stress_pass(&work, parallel, pass_flags) : st->internal_start, st->vn);
+    /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration, after a converged
+     * step, else from x_n + h v_n: after a step that stopped short of the tolerance, v_n carries
+     * its error and the extrapolation doubles it (at one Newton step a frame the hanging square
+     * gained 1e19 J in 2 s that way, each step within the guard's bound, and still 2e7 times the
+     * gravity swing with the energy check below, which cannot take back energy put into the
+     * positions). Held nodes stay where the pins put them for t + h (their targets: a moving pin is
+     * already at its end of the substep). */
+    start_from(s, lv, h, st->extrapolate);
     double energy = stress_pass(&work, parallel, pass_flags);
-    if (!(energy + potential_rest(world, s, effects, h) <= plain)) {
-        start_from(s, lv, h, 0);
-        energy = stress_pass(&work, parallel, pass_flags);
-    }
 
     /* The energy scale of the step: twice the kinetic energy at t plus the energy a free fall
      * under the external forces gains over h, sum (|m v_n|^2 + h^2 |f_ext|^2) / m. */
-    double scale = 0;
+    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i) {
-            const double mv = (double)st->vn[a][i] / (double)s->inv_mass[i], hf = (double)h * (double)st->fext[a][i];
-            scale += (double)lv->free[i] * (mv * mv + hf * hf) * (double)s->inv_mass[i];
+            const double v2 = (double)st->vn[a][i] * (double)st->vn[a][i], hf = (double)h * (double)st->fext[a][i];
+            lane[i % SUM_LANES] += (double)lv->free[i] * (v2 / (double)s->inv_mass[i] + hf * hf * (double)s->inv_mass[i]);
         }
+    const double scale = lanes_total(lane);
     drape_integrator_run_bands(world, s, parallel, gather_task, &work);
-    double grad2 = 0;
-    double potential = energy + gradient(world, s, effects, h, &grad2);
-    int32_t newton = 0, cg_total = 0, converged = 0;
+    gradient(world, s, effects, h);
+    double potential = energy + potential_rest(world, s, effects, h);
+    int32_t newton = 0, cg_total = 0, converged = 0, stress_current = 1;
+    double end_energy = energy; /* E at x while stress_current */
     double cg_relative = 0, decrement = 0, reference = 0;
     while (newton < s->newton_iterations && potential < 1e300) {
         build_system(world, s, effects, h, curvature);
@@ -1146,9 +1264,10 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         cg_total += solve(s, curvature, h, &cg_relative);
         newton += 1;
         /* -grad . dx = grad^T H^-1 grad: the Newton decrement, squared (an energy). */
-        double slope = 0;
+        for (int e = 0; e < SUM_LANES; ++e) lane[e] = 0;
         for (int a = 0; a < 3; ++a)
-            for (int32_t i = 0; i < s->count; ++i) slope += (double)st->grad[a][i] * (double)dx[a][i];
+            for (int32_t i = 0; i < s->count; ++i) lane[i % SUM_LANES] += (double)st->grad[a][i] * (double)dx[a][i];
+        const double slope = lanes_total(lane);
         if (newton == 1) reference = sqrt(-slope > 0 ? scale - slope : scale);
         decrement = -slope > 0 ? sqrt(-slope) : 0;
         if (!(slope < 0)) {
@@ -1159,7 +1278,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         for (int a = 0; a < 3; ++a) memcpy(st->xk[a], x[a], bytes);
         drape_real alpha = 1;
         int accepted = 0;
-        double trial_energy = 0;
+        double trial_energy = 0, trial_rest = 0;
         for (int halving = 0; halving <= LS_HALVINGS; ++halving) {
             for (int a = 0; a < 3; ++a)
                 for (int32_t i = 0; i < s->count; ++i) x[a][i] = st->xk[a][i] + alpha * dx[a][i];
@@ -1171,7 +1290,9 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
                 break;
             }
             trial_energy = stress_pass(&work, parallel, pass_flags);
-            const double trial_rest = potential_rest(world, s, effects, h);
+            end_energy = trial_energy;
+            stress_current = 1;
+            trial_rest = potential_rest(world, s, effects, h);
             const double trial = trial_energy + trial_rest;
             /* Armijo, with room for the rounding of E's sum. */
             const double slack = 16 * (double)REAL_EPSILON * fabs(trial_energy);
@@ -1184,6 +1305,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         }
         if (!accepted) {
             for (int a = 0; a < 3; ++a) memcpy(x[a], st->xk[a], bytes);
+            stress_current = 0;
             break;
         }
         if (last) {
@@ -1191,13 +1313,38 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             break;
         }
         drape_integrator_run_bands(world, s, parallel, gather_task, &work);
-        potential = trial_energy + gradient(world, s, effects, h, &grad2);
+        gradient(world, s, effects, h);
+        potential = trial_energy + trial_rest;
     }
-    (void)grad2;
     /* The accepted iterate is r(t + h); v = (r(t + h) - r(t)) / h. */
     const drape_real inv_h = 1 / h;
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - st->xn[a][i]) * inv_h;
+    if (!converged) {
+        /* A converged backward Euler step of a conservative system cannot gain energy: at the
+         * minimum, M (v - v_n) / h = -grad E + f_ext - drag, and the balance loses |v - v_n|_M^2 / 2
+         * and more. A step that stopped short of the minimum has no such bound (loose CG solves
+         * at one Newton step gained 3 to 10 times the gravity swing in 2 s on the hanging square),
+         * so its end is held to its start: whatever K + E + T - f_ext . x gained beyond the wind's
+         * work, the free nodes' velocities give back, scaled as one. */
+        if (!stress_current) end_energy = stress_pass(&work, parallel, pass_flags);
+        const double gained = step_energy(s, lv, effects, h, end_energy, v) - start_energy - wind_work(world, s, lv, effects, h);
+        for (int e = 0; e < SUM_LANES; ++e) lane[e] = 0;
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i)
+                lane[i % SUM_LANES] += 0.5 * (double)lv->free[i] * (double)v[a][i] * (double)v[a][i] / (double)s->inv_mass[i];
+        const double kinetic = lanes_total(lane);
+#ifdef CLAMP_DEBUG
+        fprintf(stderr, "gained %.6g kinetic %.6g start %.6g\n", gained, kinetic, start_energy);
+#endif
+        if (gained > 0 && kinetic > 0) {
+            const drape_real keep = gained < kinetic ? (drape_real)sqrt(1 - gained / kinetic) : 0;
+            for (int a = 0; a < 3; ++a)
+                for (int32_t i = 0; i < s->count; ++i) v[a][i] *= keep;
+            s->energy_limited_steps += 1;
+        }
+    }
+    st->extrapolate = converged;
     s->newton_last_iterations = newton;
     s->newton_last_residual = (drape_real)(reference > 0 ? decrement / reference : 0);
     s->solver_last_iterations = cg_total;

@@ -45,6 +45,8 @@ typedef struct implicit_state {
     drape_real *fext[3]; ///< gravity, point forces and the custom effect's forces, fixed over the step
     drape_real *grad[3]; ///< gradient of the incremental potential at the iterate
     drape_real *ap[3];   ///< CG: the system times the search direction
+    double internal_start; ///< the internal energy at the start of the substep
+    int32_t extrapolate;   ///< 1 after a converged substep: the next starts at constant acceleration
 } implicit_state;
 
 /// Bytes of the solver's arrays for an m x n grid.

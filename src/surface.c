@@ -364,6 +364,7 @@ drape_result drape_surface_get_info(const drape_world* world, drape_surface_id s
     info->newton_residual = s->newton_last_residual;
     info->unconverged_steps = s->unconverged_steps;
     info->self_overloaded_steps = s->self_overloaded_steps;
+    info->energy_limited_steps = s->energy_limited_steps;
     info->needed_substeps = s->needed_substeps;
     info->solver_iterations_total = s->solver_iterations_total;
     info->tethered_nodes = s->tethered_nodes;

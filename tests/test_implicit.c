@@ -127,21 +127,28 @@ static void undamped_sheet_never_gains_energy(void** state)
     }
 }
 
-/* One or two Newton steps a frame (a game's budget, every step unconverged): the sheet swings,
- * bounded. It used to start each solve from the path extrapolated at constant acceleration, which
- * doubled the previous step's error: at one Newton step a frame the 32 x 32 square gained 1e19 J in
- * 2 s, every step inside the guard's bound. Two Newton steps a frame still gain energy (0.88 of
- * the swing at most here, printed; docs/implicit.md): only one step's bound is checked. */
-static void one_newton_step_a_frame_stays_bounded(void** state)
+/* A game's budget, every step unconverged: one to three Newton steps a frame, CG to 5 % or to
+ * 50 %. The undamped sheet's total energy never rises above its start. Each solve once started
+ * from the path extrapolated at constant acceleration, which doubled the previous step's error (at
+ * one Newton step the 32 x 32 square gained 1e19 J in 2 s, every step inside the guard's bound);
+ * and before each unconverged step was held to its start energy, two Newton steps gained 0.88 of
+ * the swing in 4 s and one Newton step with CG to 50 % gained 6 swings in 2 s. */
+static void few_newton_steps_never_gain_energy(void** state)
 {
     (void)state;
     const double swing = 0.2 * 1.5 * 1.5 * 9.8 * 0.75;
-    for (int32_t iterations = 1; iterations <= 2; ++iterations) {
+    const struct {
+        int32_t newton;
+        double cg;
+    } budgets[] = {{1, 0.05}, {2, 0.05}, {1, 0.5}, {3, 0.3}};
+    int32_t limited = 0;
+    for (size_t b = 0; b < sizeof budgets / sizeof budgets[0]; ++b) {
         drape_world_def wdef = drape_default_world_def();
         test_world tw;
         assert_int_equal(test_world_make(&tw, &wdef), 0);
         drape_surface_def def = hanging_def(32, 1000);
-        def.newton_iterations = iterations;
+        def.newton_iterations = budgets[b].newton;
+        def.solver_tolerance = (drape_real)budgets[b].cg;
         def.material.damping = 0;
         for (int a = 0; a < 3; ++a) def.material.coupling[a] = 0;
         drape_surface_id id;
@@ -150,19 +157,29 @@ static void one_newton_step_a_frame_stays_bounded(void** state)
         drape_energy e;
         assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
         const double start = e.kinetic + e.internal + e.gravity;
-        double most = start;
+        double most = start, least = start;
         for (int step = 0; step < 240; ++step) {
             assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
             assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
             const double total = e.kinetic + e.internal + e.gravity;
             most = total > most ? total : most;
+            least = total < least ? total : least;
         }
-        printf("  %d Newton step(s) a frame: most total energy %.4g J over 4 s (start %.4g, swing %.4g)\n", iterations,
-               most, start, swing);
+        drape_surface_info info;
+        assert_int_equal(drape_surface_get_info(tw.world, id, &info), DRAPE_OK);
+        printf("  %d Newton step(s), CG to %.2f: total energy from %.4g to %.4g J over 4 s (start %.4g, swing %.4g), %d of "
+               "%d steps unconverged, %d gave energy back\n",
+               budgets[b].newton, budgets[b].cg, least, most, start, swing, info.unconverged_steps, 240,
+               info.energy_limited_steps);
         assert_true(isfinite(most));
-        if (iterations == 1) assert_true(most <= start + 1e-3 * swing);
+        assert_true(most <= start + 1e-3 * swing);
+        /* It swings: the sheet falls through most of its swing rather than being stopped. */
+        assert_true(least < start - 0.3 * swing);
+        assert_true(info.energy_limited_steps <= info.unconverged_steps);
+        limited += info.energy_limited_steps;
         test_world_free(&tw);
     }
+    assert_true(limited > 0); /* the check acted: without it these budgets gain energy */
 }
 
 static int32_t last_warning;
@@ -374,7 +391,7 @@ int main(void)
         cmocka_unit_test(stiff_32_is_stable_at_frame_rate),
         cmocka_unit_test(stiff_100_is_stable_at_frame_rate),
         cmocka_unit_test(undamped_sheet_never_gains_energy),
-        cmocka_unit_test(one_newton_step_a_frame_stays_bounded),
+        cmocka_unit_test(few_newton_steps_never_gain_energy),
         cmocka_unit_test(unconverged_steps_are_counted_and_logged),
         cmocka_unit_test(semi_implicit_reports_unconverged_substeps),
         cmocka_unit_test(implicit_surfaces_fit_the_memory_bound),
