@@ -23,8 +23,9 @@
  * times the step's energy scale (docs/implicit.md, "Stopping"); CG when its relative residual
  * falls below solver_tolerance (an inexact Newton: a loose CG solve still gives a descent
  * direction). The iterate starts from x_n + h (2 v_n - v_n-1), the path at constant
- * acceleration, or from x_n + h v_n when that has the lower potential (a warm start: at steady
- * state the first gradient is already small). */
+ * acceleration, after a converged step, else from x_n + h v_n (a warm start: at
+ * steady state the first gradient is already small). An unconverged step has no energy bound of
+ * its own, so its end is held to its start (drape_implicit_finish). */
 #include "implicit.h"
 
 #include "constraints.h"
@@ -34,13 +35,10 @@
 #include "log.h"
 #include "model.h"
 #include "stability.h"
+#include "tethers.h"
 
 #include <math.h>
 #include <string.h>
-#ifdef CLAMP_DEBUG
-#include <stdio.h>
-#endif
-
 /* Smoothing of the V-cycle: damped block Jacobi, NU sweeps before and after the coarse
  * correction (the same both sides, so the preconditioner is symmetric as CG needs), OMEGA below
  * 2 / lambda_max(D^-1 A) for the grid's 13-point stencils; the coarsest level takes more sweeps. */
@@ -65,7 +63,9 @@
  * src/tethers.c, takes the rest). One-sided and continuously differentiable, it is an energy
  * like the others to Newton and the line search, so tethers cannot make a step gain energy the
  * way a position projection alone does. */
+#ifndef TETHER_INERTIA
 #define TETHER_INERTIA 1000
+#endif
 
 #ifndef DRAPE_IMPLICIT_PRECONDITIONER
 #define DRAPE_IMPLICIT_PRECONDITIONER 1 /* 1: multigrid V-cycle; 0: block Jacobi (for measurements) */
@@ -1166,10 +1166,11 @@ static int32_t solve(surface* s, int curvature, drape_real h, double* relative)
     return iterations;
 }
 
-/* The step's energy K + E + T - f_ext . x over the free nodes (T: the tethers' energy in the
- * solve), with E the internal energy given and K from the velocities v. */
+/* The step's energy over the free nodes in a frame that moves at the velocity frame: K + E + T -
+ * f_ext . (x - travelled frame), K from the velocities v less frame, E the internal energy given,
+ * T the tethers' energy in the solve. */
 static double step_energy(const surface* s, const implicit_level* lv, uint32_t effects, drape_real h, double internal,
-                          drape_real* const v[3])
+                          drape_real* const v[3], const drape_real frame[3], drape_real travelled)
 {
     const implicit_state* st = s->implicit;
     const drape_real* const x[3] = {s->x, s->y, s->z};
@@ -1178,8 +1179,10 @@ static double step_energy(const surface* s, const implicit_level* lv, uint32_t e
     for (int32_t i = 0; i < s->count; ++i) {
         if (lv->free[i] == 0) continue;
         double node = 0;
-        for (int a = 0; a < 3; ++a)
-            node += 0.5 * (double)v[a][i] * (double)v[a][i] / (double)s->inv_mass[i] - (double)st->fext[a][i] * (double)x[a][i];
+        for (int a = 0; a < 3; ++a) {
+            const double w = (double)(v[a][i] - frame[a]);
+            node += 0.5 * w * w / (double)s->inv_mass[i] - (double)st->fext[a][i] * (double)(x[a][i] - travelled * frame[a]);
+        }
         if (tethered) node += tether_energy(s, i, h, NULL);
         lane[i % SUM_LANES] += node;
     }
@@ -1188,10 +1191,13 @@ static double step_energy(const surface* s, const implicit_level* lv, uint32_t e
 
 /* The most work the fluid's wind can do on the free nodes over the step, at the end velocities:
  * its power is nu A (n . u)(n . v) less the drag nu A (n . v)^2. */
-static double wind_work(const drape_world* world, const surface* s, const implicit_level* lv, uint32_t effects, drape_real h)
+static double wind_work(const drape_world* world, const surface* s, const implicit_level* lv, uint32_t effects, drape_real h,
+                        const drape_real frame[3])
 {
     const drape_real nu = (effects & EFFECT_FLUID) ? world->fluid_viscosity : 0;
-    const drape_real* u = world->fluid_velocity;
+    /* In the frame, still air is a wind of -frame. */
+    const drape_real u[3] = {world->fluid_velocity[0] - frame[0], world->fluid_velocity[1] - frame[1],
+                             world->fluid_velocity[2] - frame[2]};
     if (!(nu > 0) || (u[0] == 0 && u[1] == 0 && u[2] == 0)) return 0;
     double work = 0;
     for (int32_t l = 0; l < s->n; ++l)
@@ -1200,7 +1206,7 @@ static double wind_work(const drape_world* world, const surface* s, const implic
             if (lv->free[i] == 0) continue;
             const double area = (double)(s->area1[k] * s->area2[l]);
             const double nu_n = (double)(s->nx[i] * u[0] + s->ny[i] * u[1] + s->nz[i] * u[2]);
-            const double nv = (double)(s->nx[i] * s->vx[i] + s->ny[i] * s->vy[i] + s->nz[i] * s->vz[i]);
+            const double nv = (double)(s->nx[i] * (s->vx[i] - frame[0]) + s->ny[i] * (s->vy[i] - frame[1]) + s->nz[i] * (s->vz[i] - frame[2]));
             work += (double)nu * area * fabs(nu_n * nv);
         }
     return (double)h * work;
@@ -1217,6 +1223,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
     work.world = world;
     work.s = s;
     work.effects = effects;
+    work.flags = pass_flags | MODEL_ENERGY;
     work.save = 0;
     const size_t bytes = sizeof(drape_real) * (size_t)s->count;
     drape_real* const x[3] = {s->x, s->y, s->z};
@@ -1228,16 +1235,41 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         for (int32_t i = 0; i < s->count; ++i) st->fext[a][i] += f[i];
     }
     mark_held(world, s, effects, lv);
-    /* The energy at t, with moving held nodes already at t + h (the work their move did). */
-    const double start_energy =
-        step_energy(s, lv, effects, h, s->pins_moving ? stress_pass(&work, parallel, pass_flags) : st->internal_start, st->vn);
+    /* The energy the step is held to when it does not converge (below), measured in the frame
+     * that moves with the held nodes over the substep (their mean velocity; at rest without moving
+     * pins). In the world's frame the walking cape's shoulder does work on it every step, and
+     * giving back a gain from velocities scaled as one braked the whole cape: it lagged its
+     * shoulder by 360 mm (rms of its hem's path) against 43 without the check. In the held nodes'
+     * frame, what work the pins still do is first order: a held node that moves by d against the
+     * cloth's force f at t does -f . d (the stress of the state at t is still in place; the
+     * energy of that state with the held nodes moved would count their move's stretch
+     * |d|_K^2 / 2 too, which the cloth never takes up). */
+    drape_real frame[3] = {0, 0, 0};
+    double pin_work = 0;
+    if (s->pins_moving) {
+        int32_t held = 0;
+        for (int32_t i = 0; i < s->count; ++i)
+            if (lv->free[i] == 0) {
+                held += 1;
+                for (int a = 0; a < 3; ++a) frame[a] += x[a][i] - st->xn[a][i];
+            }
+        for (int a = 0; a < 3; ++a) frame[a] = held > 0 ? frame[a] / ((drape_real)held * h) : 0;
+        drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+        const drape_real* const f[3] = {s->fx, s->fy, s->fz};
+        for (int32_t i = 0; i < s->count; ++i)
+            if (lv->free[i] == 0)
+                for (int a = 0; a < 3; ++a) pin_work -= (double)f[a][i] * (double)(x[a][i] - st->xn[a][i] - h * frame[a]);
+    }
+    const double start_energy = step_energy(s, lv, effects, h, st->internal_start + pin_work, st->vn, frame, 0);
     /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration, after a converged
      * step, else from x_n + h v_n: after a step that stopped short of the tolerance, v_n carries
      * its error and the extrapolation doubles it (at one Newton step a frame the hanging square
      * gained 1e19 J in 2 s that way, each step within the guard's bound, and still 2e7 times the
      * gravity swing with the energy check below, which cannot take back energy put into the
-     * positions). Held nodes stay where the pins put them for t + h (their targets: a moving pin is
-     * already at its end of the substep). */
+     * positions). One stress pass: choosing the start of lower potential took two or three, and
+     * x_n + h v_n + h^2 M^-1 f_ext as the second start, though better on the swinging square at CG
+     * to 50 %, let the walking cape lag its shoulder by 380 mm against 52. Held nodes stay where the
+     * pins put them for t + h (their targets: a moving pin is already at its end of the substep). */
     start_from(s, lv, h, st->extrapolate);
     double energy = stress_pass(&work, parallel, pass_flags);
 
@@ -1320,27 +1352,48 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
     const drape_real inv_h = 1 / h;
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - st->xn[a][i]) * inv_h;
+    if (tethers_in_solve(s, effects)) {
+        /* What the solve left past a limit goes back now, so that the energy check below sees
+         * where the step ends: an unconverged solve can leave a node well past its limit, and
+         * lifting it back towards its pin raises its potential. The projection uses the anchors'
+         * velocities over the substep (held nodes: their path; the pins set them again after). */
+        int past = 0;
+        for (int32_t i = 0; i < s->count && !past; ++i) {
+            drape_real dir[3], d, L;
+            past = lv->free[i] != 0 && tether_excess(s, i, dir, &d, &L);
+        }
+        if (past) {
+            for (int a = 0; a < 3; ++a)
+                for (int32_t i = 0; i < s->count; ++i)
+                    if (lv->free[i] == 0) v[a][i] = (x[a][i] - st->xn[a][i]) * inv_h;
+            s->tether_work[0] += drape_tethers_project(s, 0, s->count, h);
+            for (int a = 0; a < 3; ++a)
+                for (int32_t i = 0; i < s->count; ++i) v[a][i] *= lv->free[i];
+            stress_current = 0;
+        }
+    }
     if (!converged) {
         /* A converged backward Euler step of a conservative system cannot gain energy: at the
          * minimum, M (v - v_n) / h = -grad E + f_ext - drag, and the balance loses |v - v_n|_M^2 / 2
          * and more. A step that stopped short of the minimum has no such bound (loose CG solves
          * at one Newton step gained 3 to 10 times the gravity swing in 2 s on the hanging square),
          * so its end is held to its start: whatever K + E + T - f_ext . x gained beyond the wind's
-         * work, the free nodes' velocities give back, scaled as one. */
+         * work, in the held nodes' frame (above), the free nodes' velocities in that frame give
+         * back, scaled as one. */
         if (!stress_current) end_energy = stress_pass(&work, parallel, pass_flags);
-        const double gained = step_energy(s, lv, effects, h, end_energy, v) - start_energy - wind_work(world, s, lv, effects, h);
+        const double gained =
+            step_energy(s, lv, effects, h, end_energy, v, frame, h) - start_energy - wind_work(world, s, lv, effects, h, frame);
         for (int e = 0; e < SUM_LANES; ++e) lane[e] = 0;
         for (int a = 0; a < 3; ++a)
-            for (int32_t i = 0; i < s->count; ++i)
-                lane[i % SUM_LANES] += 0.5 * (double)lv->free[i] * (double)v[a][i] * (double)v[a][i] / (double)s->inv_mass[i];
+            for (int32_t i = 0; i < s->count; ++i) {
+                const double w = (double)(v[a][i] - frame[a]);
+                lane[i % SUM_LANES] += 0.5 * (double)lv->free[i] * w * w / (double)s->inv_mass[i];
+            }
         const double kinetic = lanes_total(lane);
-#ifdef CLAMP_DEBUG
-        fprintf(stderr, "gained %.6g kinetic %.6g start %.6g\n", gained, kinetic, start_energy);
-#endif
         if (gained > 0 && kinetic > 0) {
             const drape_real keep = gained < kinetic ? (drape_real)sqrt(1 - gained / kinetic) : 0;
             for (int a = 0; a < 3; ++a)
-                for (int32_t i = 0; i < s->count; ++i) v[a][i] *= keep;
+                for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (frame[a] + keep * (v[a][i] - frame[a]));
             s->energy_limited_steps += 1;
         }
     }

@@ -111,6 +111,11 @@ static drape_message surface_def_problem(const drape_surface_def* def)
         return DRAPE_MESSAGE_SUBSTEPS;
     if (def->max_substeps < 1 || def->max_substeps > 100000) return DRAPE_MESSAGE_MAX_SUBSTEPS;
     if (def->tethers != 0 && def->tethers != 1) return DRAPE_MESSAGE_SURFACE_TETHERS;
+    /* One Newton step leaves tethered nodes past their limits, and the projection after the solve
+     * lifts them back against their neighbours: the hanging square gained half its gravity swing
+     * in 2 s that way, beyond what the step's energy check can take back (docs/implicit.md). */
+    if (def->tethers && def->integrator == DRAPE_INTEGRATOR_IMPLICIT && def->newton_iterations < 2)
+        return DRAPE_MESSAGE_TETHERS_NEWTON;
     if (def->self_collision != 0 && def->self_collision != 1) return DRAPE_MESSAGE_SELF_COLLISION;
     if (!real_is_finite(def->max_speed) || def->max_speed < 0) return DRAPE_MESSAGE_MAX_SPEED;
     if (!real_is_finite(def->sleep_speed) || def->sleep_speed < 0) return DRAPE_MESSAGE_SLEEP_SPEED;

@@ -189,7 +189,7 @@ double drape_tethers_project(surface* s, int32_t first, int32_t last, drape_real
     const int32_t* anchor = s->tether_anchor;
     const drape_real* limit = s->tether_limit;
     const drape_real inv_h = 1 / h;
-    const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET;
+    const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET, implicit = s->integrator == DRAPE_INTEGRATOR_IMPLICIT;
     for (int32_t i = first; i < last; ++i) {
         const int32_t a = anchor[i];
         if (a < 0) continue;
@@ -199,6 +199,28 @@ double drape_tethers_project(surface* s, int32_t first, int32_t last, drape_real
         /* Just inside the sphere (by a relative 1e-6), so that rounding does not leave it outside. */
         const drape_real scale = l * (drape_real)0.999999 / real_sqrt(d2);
         const drape_real px = s->x[a] + dx * scale, py = s->y[a] + dy * scale, pz = s->z[a] + dz * scale;
+        if (implicit) {
+            /* Backward Euler's velocity is the solve's: the node keeps it but for its speed away
+             * from its anchor (a perfectly inelastic limit). Giving it the correction over h too, as
+             * below, turned what a loose solve left past the limit into speed towards the anchor:
+             * one Newton step a frame with CG to 50 % made the tethered square gain 3.6 swings of
+             * energy in 2 s. */
+            const drape_real inv_d = 1 / real_sqrt(d2), ux = dx * inv_d, uy = dy * inv_d, uz = dz * inv_d;
+            const drape_real away = (s->vx[i] - s->vx[a]) * ux + (s->vy[i] - s->vy[a]) * uy + (s->vz[i] - s->vz[a]) * uz;
+            s->x[i] = px;
+            s->y[i] = py;
+            s->z[i] = pz;
+            if (away > 0) {
+                const drape_real along = s->vx[i] * ux + s->vy[i] * uy + s->vz[i] * uz;
+                /* Kinetic energy changes by m (away^2 / 2 - away along): a gain where the anchor runs ahead. */
+                const double gain = (double)away * ((double)away - 2 * (double)along);
+                if (gain > 0) work += 0.5 * gain / (double)s->inv_mass[i];
+                s->vx[i] -= away * ux;
+                s->vy[i] -= away * uy;
+                s->vz[i] -= away * uz;
+            }
+            continue;
+        }
         const drape_real cx = (px - s->x[i]) * inv_h, cy = (py - s->y[i]) * inv_h, cz = (pz - s->z[i]) * inv_h;
         /* The kinetic energy the correction adds (a tether dragged by a moving pin does work). */
         const double gain = (double)(2 * (s->vx[i] * cx + s->vy[i] * cy + s->vz[i] * cz) + cx * cx + cy * cy + cz * cz);

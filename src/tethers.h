@@ -17,9 +17,10 @@
  * touched. The pass reads only pinned nodes and writes only its band's free nodes, so bands run in
  * parallel with results independent of the thread count.
  *
- * The implicit integrator (not on this branch yet) calls drape_tethers_project after its solve in
- * each substep, as the explicit schemes do; as a stiff one-sided term inside the solve it would need
- * the anchors and limits of drape_tethers_prepare only. */
+ * The implicit integrator holds tethers as a stiff one-sided term inside its solve (src/implicit.c)
+ * and calls drape_tethers_project after it for what the solve left past a limit; there the node
+ * keeps the solve's velocity but for its speed away from the anchor (an inelastic limit), since a
+ * correction over h would turn an unconverged solve's overshoot into energy. */
 #ifndef DRAPE_TETHERS_H
 #define DRAPE_TETHERS_H
 
@@ -39,7 +40,9 @@ void drape_tethers_layout(surface* s, unsigned char* cursor);
 void drape_tethers_prepare(const drape_world* world, surface* s);
 
 /// The limit on nodes [first, last) after a substep of length h; returns the kinetic energy its
-/// corrections added (the guard's budget counts it as a source, like the moving pins' work).
+/// corrections added (the guard's budget counts it as a source, like the moving pins' work). The
+/// velocity gains the correction over h, or, for the implicit integrator, loses its speed away
+/// from the anchor.
 double drape_tethers_project(surface* s, int32_t first, int32_t last, drape_real h);
 
 #endif

@@ -128,7 +128,7 @@ static void undamped_sheet_never_gains_energy(void** state)
 }
 
 /* A game's budget, every step unconverged: one to three Newton steps a frame, CG to 5 % or to
- * 50 %. The undamped sheet's total energy never rises above its start. Each solve once started
+ * 50 %, and two with tethers. The undamped sheet's total energy never rises above its start. Each solve once started
  * from the path extrapolated at constant acceleration, which doubled the previous step's error (at
  * one Newton step the 32 x 32 square gained 1e19 J in 2 s, every step inside the guard's bound);
  * and before each unconverged step was held to its start energy, two Newton steps gained 0.88 of
@@ -140,7 +140,8 @@ static void few_newton_steps_never_gain_energy(void** state)
     const struct {
         int32_t newton;
         double cg;
-    } budgets[] = {{1, 0.05}, {2, 0.05}, {1, 0.5}, {3, 0.3}};
+        int32_t tethers;
+    } budgets[] = {{1, 0.05, 0}, {2, 0.05, 0}, {1, 0.5, 0}, {3, 0.3, 0}, {2, 0.05, 1}, {2, 0.5, 1}};
     int32_t limited = 0;
     for (size_t b = 0; b < sizeof budgets / sizeof budgets[0]; ++b) {
         drape_world_def wdef = drape_default_world_def();
@@ -149,6 +150,7 @@ static void few_newton_steps_never_gain_energy(void** state)
         drape_surface_def def = hanging_def(32, 1000);
         def.newton_iterations = budgets[b].newton;
         def.solver_tolerance = (drape_real)budgets[b].cg;
+        def.tethers = budgets[b].tethers;
         def.material.damping = 0;
         for (int a = 0; a < 3; ++a) def.material.coupling[a] = 0;
         drape_surface_id id;
@@ -167,9 +169,9 @@ static void few_newton_steps_never_gain_energy(void** state)
         }
         drape_surface_info info;
         assert_int_equal(drape_surface_get_info(tw.world, id, &info), DRAPE_OK);
-        printf("  %d Newton step(s), CG to %.2f: total energy from %.4g to %.4g J over 4 s (start %.4g, swing %.4g), %d of "
+        printf("  %d Newton step(s), CG to %.2f%s: total energy from %.4g to %.4g J over 4 s (start %.4g, swing %.4g), %d of "
                "%d steps unconverged, %d gave energy back\n",
-               budgets[b].newton, budgets[b].cg, least, most, start, swing, info.unconverged_steps, 240,
+               budgets[b].newton, budgets[b].cg, budgets[b].tethers ? ", tethers" : "", least, most, start, swing, info.unconverged_steps, 240,
                info.energy_limited_steps);
         assert_true(isfinite(most));
         assert_true(most <= start + 1e-3 * swing);
@@ -182,12 +184,13 @@ static void few_newton_steps_never_gain_energy(void** state)
     assert_true(limited > 0); /* the check acted: without it these budgets gain energy */
 }
 
-static int32_t last_warning;
+static int32_t last_warning, last_error;
 static void remember_warning(int32_t severity, int32_t message, const char* text, void* user)
 {
     (void)text;
     (void)user;
     if (severity == DRAPE_LOG_WARNING) last_warning = message;
+    if (severity == DRAPE_LOG_ERROR) last_error = message;
 }
 
 static void unconverged_steps_are_counted_and_logged(void** state)
@@ -290,6 +293,7 @@ static void scene_defaults_and_checks(void** state)
     assert_true(def.newton_tolerance > 0 && def.newton_tolerance < 1);
     assert_true(def.newton_iterations >= 1);
     drape_world_def wdef = drape_default_world_def();
+    wdef.log = remember_warning;
     test_world tw;
     assert_int_equal(test_world_make(&tw, &wdef), 0);
     drape_surface_id id;
@@ -300,6 +304,21 @@ static void scene_defaults_and_checks(void** state)
     def.newton_iterations = 0;
     assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_ERROR_INVALID_ARGUMENT);
     def.newton_iterations = 5;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    /* Tethers need two Newton steps: one leaves them to the projection, which adds energy. */
+    def.tethers = 1;
+    def.newton_iterations = 1;
+    drape_world_counters before, after;
+    drape_world_get_counters(tw.world, &before);
+    last_error = 0;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(last_error, DRAPE_MESSAGE_TETHERS_NEWTON);
+    drape_world_get_counters(tw.world, &after);
+    assert_int_equal(after.surface_count, before.surface_count);
+    def.newton_iterations = 2;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    def.integrator = DRAPE_INTEGRATOR_EULER;
+    def.newton_iterations = 1; /* only the implicit integrator's Newton steps count */
     assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
     test_world_free(&tw);
 }

@@ -200,6 +200,7 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_PIN_TARGETS_NOT_FINITE, 71, "the pin targets hold a NaN or an infinity") \
     X(DRAPE_MESSAGE_MATERIAL_STIFFNESS, 72, "stretch and bending stiffness must be finite and >= 0") \
     X(DRAPE_MESSAGE_SURFACE_TETHERS, 73, "tethers must be 0 or 1") \
+    X(DRAPE_MESSAGE_TETHERS_NEWTON, 74, "tethers with the implicit integrator need newton_iterations >= 2 (one Newton step cannot hold them)") \
     X(DRAPE_MESSAGE_SELF_COLLISION, 120, "self_collision must be 0 or 1") \
     X(DRAPE_MESSAGE_SELF_COLLISION_OVERLOADED, 121, "a step's self-collision ran out of its work budget (counted in self_overloaded_steps)")
 
@@ -346,12 +347,13 @@ typedef struct drape_surface_def {
     void* effect_user;      ///< passed to effect
     void* user_data;        ///< yours; returned by drape_surface_get_info
     int32_t tethers;        ///< 1: each free node stays within its rest geodesic distance (along the grid) of its
-                            ///< nearest active pin, a one-sided limit (explicit integrators); 0 (default) off. (0.3)
+                            ///< nearest active pin, a one-sided limit (every integrator); 0 (default) off. (0.3)
     uint32_t internal_value; ///< set by drape_default_surface_def(); do not touch
     /* 0.3 */
     drape_real newton_tolerance; ///< implicit only: Newton stops when |grad| <= this times its scale, in (0, 1) (default 1e-2)
-    int32_t newton_iterations;   ///< implicit only: Newton steps at most per substep, 1 to 1000 (default 10); 1 is a
-                                 ///< game's budget (docs/implicit.md, "Few Newton steps"), 2 can gain energy
+    int32_t newton_iterations;   ///< implicit only: Newton steps at most per substep, 1 to 1000 (default 10); 1 with
+                                 ///< solver_tolerance 0.5 is a game's budget (docs/implicit.md, "Few Newton steps");
+                                 ///< with tethers at least 2
     int32_t self_collision; ///< 1: the surface does not pass through itself (docs/self-collision.md): after every step
                             ///< no two of its triangles that share no node intersect, and nodes keep about
                             ///< material.thickness from the triangles around other nodes; 0 (default): off, free. (0.3)

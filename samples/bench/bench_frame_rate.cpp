@@ -99,7 +99,9 @@ struct DrapeConfig {
     int32_t integrator;
     int32_t substeps; ///< or DRAPE_SUBSTEPS_AUTO
     bool tethers;
-    float newton_tolerance; ///< implicit: 0 keeps the default (1e-2)
+    float newton_tolerance;    ///< implicit: 0 keeps the default (1e-2)
+    int32_t newton_iterations; ///< implicit: 0 keeps the default (10)
+    float solver_tolerance;    ///< implicit: 0 keeps the study's 0.05
 };
 
 /* Implicit's settings from the command line, for every implicit row (0: the row's own). */
@@ -145,8 +147,9 @@ double run_drape(const Scene& sc, const DrapeConfig& cfg, double seconds, Sample
     def.sleep_speed = 0;
     /* Inexact Newton: CG to 5 % a Newton step (docs/implicit.md). */
     if (cfg.integrator == DRAPE_INTEGRATOR_IMPLICIT) {
-        def.solver_tolerance = 0.05f;
+        def.solver_tolerance = cfg.solver_tolerance > 0 ? cfg.solver_tolerance : 0.05f;
         if (cfg.newton_tolerance > 0) def.newton_tolerance = cfg.newton_tolerance;
+        if (cfg.newton_iterations > 0) def.newton_iterations = cfg.newton_iterations;
         if (g_implicit.newton_tolerance > 0) def.newton_tolerance = (drape_real)g_implicit.newton_tolerance;
         if (g_implicit.solver_tolerance > 0) def.solver_tolerance = (drape_real)g_implicit.solver_tolerance;
         if (g_implicit.newton_iterations > 0) def.newton_iterations = g_implicit.newton_iterations;
@@ -353,13 +356,17 @@ int main(int argc, char** argv)
                             {"square 64x64", 64, 64, 1.5, 1.5, false},
                             {"square 100x100", 100, 100, 1.5, 1.5, false},
                             {"cape 48x48", 48, 48, 1.0, 1.2, true}};
+    /* The game budget: one Newton step a frame (two with tethers, which need them), CG to 50 %
+     * (docs/frame-rate.md). */
     const DrapeConfig configs[] = {
-        {"drape euler, auto substeps (reference)", DRAPE_INTEGRATOR_EULER, DRAPE_SUBSTEPS_AUTO, false, 0},
-        {"drape implicit, 1 step a frame", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0},
-        {"drape implicit, 2 substeps", DRAPE_INTEGRATOR_IMPLICIT, 2, false, 0},
-        {"drape implicit, tethers", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0},
-        {"drape implicit, tethers, newton 0.1", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0.1f},
-        {"drape semi-implicit, 1 step a frame", DRAPE_INTEGRATOR_SEMI_IMPLICIT, 1, false, 0}};
+        {"drape euler, auto substeps (reference)", DRAPE_INTEGRATOR_EULER, DRAPE_SUBSTEPS_AUTO, false, 0, 0, 0},
+        {"drape implicit, 1 step a frame", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 0, 0},
+        {"drape implicit, game budget", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 1, 0.5f},
+        {"drape implicit, 2 substeps", DRAPE_INTEGRATOR_IMPLICIT, 2, false, 0, 0, 0},
+        {"drape implicit, tethers", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0, 0, 0},
+        {"drape implicit, tethers, newton 0.1", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0.1f, 0, 0},
+        {"drape implicit, tethers, game budget", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0, 2, 0.5f},
+        {"drape semi-implicit, 1 step a frame", DRAPE_INTEGRATOR_SEMI_IMPLICIT, 1, false, 0, 0, 0}};
     std::vector<Row> rows;
     printf("frame-rate study: %g simulated s at 60 Hz, CPU times median of %d runs\n", seconds, runs);
     printf("%-16s %-42s %10s %9s %9s %9s %9s\n", "scene", "configuration", "ms/sim s", "mean %", "p99 %", "drift", "path mm");
@@ -412,16 +419,17 @@ int main(int argc, char** argv)
     /* Ratios the issues ask for: drape implicit, without and with tethers, against Bullet with 10
      * iterations, same scene, same run. */
     for (const Scene& sc : scenes) {
-        double implicit = 0, tethered = 0, bullet10 = 0;
-        for (const Row& r : rows) {
-            if (r.scene != sc.name) continue;
-            if (r.config == "drape implicit, 1 step a frame") implicit = r.ms_per_s;
-            if (r.config == "drape implicit, tethers") tethered = r.ms_per_s;
-            if (r.config.find("10 iterations") != std::string::npos) bullet10 = r.ms_per_s;
-        }
-        if (bullet10 > 0 && implicit > 0) printf("%-16s implicit / Bullet (10 iterations) cost: %.2f\n", sc.name, implicit / bullet10);
-        if (bullet10 > 0 && tethered > 0)
-            printf("%-16s implicit with tethers / Bullet (10 iterations) cost: %.2f\n", sc.name, tethered / bullet10);
+        double bullet10 = 0;
+        for (const Row& r : rows)
+            if (r.scene == sc.name && r.config.find("10 iterations") != std::string::npos) bullet10 = r.ms_per_s;
+        const char* compared[][2] = {{"drape implicit, 1 step a frame", "implicit"},
+                                     {"drape implicit, game budget", "implicit, game budget"},
+                                     {"drape implicit, tethers", "implicit with tethers"},
+                                     {"drape implicit, tethers, game budget", "implicit with tethers, game budget"}};
+        for (const auto& c : compared)
+            for (const Row& r : rows)
+                if (bullet10 > 0 && r.scene == sc.name && r.config == c[0])
+                    printf("%-16s %s / Bullet (10 iterations) cost: %.2f\n", sc.name, c[1], r.ms_per_s / bullet10);
     }
     if (svg) {
         /* Cost (log x) against mean strain (log y), one marker per configuration and scene. */
@@ -443,7 +451,8 @@ int main(int argc, char** argv)
         fprintf(f, "<text x='%g' y='%g' text-anchor='middle'>CPU ms per simulated second (log)</text>\n", (L + W - R) / 2, H - 12);
         fprintf(f, "<text x='14' y='%g' transform='rotate(-90 14 %g)' text-anchor='middle'>mean edge strain (log)</text>\n", (T + H - B) / 2,
                 (T + H - B) / 2);
-        const char* colours[] = {"#1f77b4", "#d62728", "#ff7f0e", "#9467bd", "#2ca02c", "#8c564b"};
+        const char* colours[] = {"#1f77b4", "#d62728", "#ff7f0e", "#9467bd", "#2ca02c",
+                                 "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
         const char* shapes[] = {"square 32x32", "square 64x64", "square 100x100", "cape 48x48"};
         std::vector<std::string> names;
         for (const Row& r : rows)
@@ -455,11 +464,11 @@ int main(int argc, char** argv)
                 if (r.scene == shapes[i]) s = i;
             const double x = px(r.ms_per_s), y = py(r.mean_strain), size = 3 + 1.5 * s;
             fprintf(f, "<circle cx='%.1f' cy='%.1f' r='%.1f' fill='%s' fill-opacity='0.7'><title>%s, %s</title></circle>\n", x, y, size,
-                    colours[c % 6], r.scene.c_str(), r.config.c_str());
+                    colours[c % 10], r.scene.c_str(), r.config.c_str());
         }
         for (size_t c = 0; c < names.size(); ++c)
             fprintf(f, "<circle cx='%g' cy='%g' r='5' fill='%s'/><text x='%g' y='%g'>%s</text>\n", W - R + 12, T + 20 + 18 * (double)c,
-                    colours[c % 6], W - R + 22, T + 24 + 18 * (double)c, names[c].c_str());
+                    colours[c % 10], W - R + 22, T + 24 + 18 * (double)c, names[c].c_str());
         fprintf(f, "<text x='%g' y='%g'>marker size: 32, 64, 100, cape</text>\n", W - R + 12, T + 20 + 18 * (double)names.size());
         fprintf(f, "</svg>\n");
         fclose(f);
