@@ -1,6 +1,7 @@
 /* The implicit integrator at game rates (float build, public API): one step a frame (1/60 s)
  * on stiff material stays finite and stable at 32 x 32 and 100 x 100; the undamped hanging sheet
- * never gains energy; an unconverged step is counted and logged; the multigrid levels leave the
+ * never gains energy, converged or at a game's budget of Newton and CG steps; the budget keeps up
+ * with moving pins; an unconverged step is counted and logged; the multigrid levels leave the
  * memory bound honest. (Accuracy against a fine-step Euler run and the Hessian check are in
  * test_implicit_f64.c.) */
 #include <setjmp.h>
@@ -15,6 +16,7 @@
 
 #include <drape/drape_scene.h>
 
+#include "cape_walk.h"
 #include "task_pool.h"
 
 /* A square of side 1.5 m hung from two corners, starting horizontal (it swings down). */
@@ -182,6 +184,71 @@ static void few_newton_steps_never_gain_energy(void** state)
         test_world_free(&tw);
     }
     assert_true(limited > 0); /* the check acted: without it these budgets gain energy */
+}
+
+/* The walking cape (samples/scenes/cape_walk.json's shoulder, at 24 x 24) at a game's budget, one
+ * Newton step a frame and CG to 50 %, against the converged solve: its hem's middle node keeps to
+ * the converged path. When the energy check gave back gains from velocities scaled as one, in the
+ * world's frame, it braked the whole cape against its shoulder; it runs in the held nodes' frame. */
+static double cape_hem_track(int32_t newton, double cg, double* track, int32_t frames)
+{
+    const int32_t side = 24;
+    drape_world_def wdef = drape_default_world_def();
+    test_world tw;
+    assert_int_equal(test_world_make(&tw, &wdef), 0);
+    drape_surface_def def = hanging_def(side, 1000);
+    def.size[0] = 1;
+    def.size[1] = (drape_real)1.2;
+    def.origin[0] = (drape_real)-0.5;
+    def.origin[1] = (drape_real)1.2;
+    def.axis2[1] = -1;
+    def.axis2[2] = 0;
+    def.material.damping = 0;
+    for (int a = 0; a < 3; ++a) def.material.coupling[a] = 0;
+    def.newton_iterations = newton;
+    def.solver_tolerance = (drape_real)cg;
+    drape_surface_id id;
+    assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+    drape_pin_def pin = drape_default_pin_def();
+    for (int32_t k = 0; k < side; ++k) {
+        pin.node[0] = k;
+        assert_int_equal(drape_surface_add_pin(tw.world, id, &pin), DRAPE_OK);
+    }
+    drape_real rest[3 * 24 * 24], r[3 * 24 * 24], targets[3 * 24];
+    assert_int_equal(drape_surface_get_rest_positions(tw.world, id, rest, 3 * side * side), DRAPE_OK);
+    const int32_t hem = side / 2 + side * (side - 1);
+    double worst = 0;
+    for (int32_t frame = 1; frame <= frames; ++frame) {
+        double offset[3];
+        cape_walk_offset(frame / 60.0, offset);
+        for (int32_t k = 0; k < side; ++k)
+            for (int a = 0; a < 3; ++a) targets[3 * k + a] = (drape_real)((double)rest[3 * k + a] + offset[a]);
+        assert_int_equal(drape_surface_set_pin_targets(tw.world, id, 0, side, targets), DRAPE_OK);
+        assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+        assert_int_equal(drape_surface_get_positions(tw.world, id, r, 3 * side * side), DRAPE_OK);
+        for (int a = 0; a < 3; ++a) track[3 * (frame - 1) + a] = (double)r[3 * hem + a];
+        for (int32_t i = 0; i < 3 * side * side; ++i) worst = fabs((double)r[i]) > worst ? fabs((double)r[i]) : worst;
+    }
+    test_world_free(&tw);
+    return worst;
+}
+
+static void a_budget_step_keeps_up_with_moving_pins(void** state)
+{
+    (void)state;
+    enum { frames = 120 };
+    double converged[3 * frames], budget[3 * frames];
+    cape_hem_track(10, 0.05, converged, frames);
+    assert_true(isfinite(cape_hem_track(1, 0.5, budget, frames)));
+    double sum = 0;
+    for (int32_t f = 0; f < frames; ++f) {
+        double d2 = 0;
+        for (int a = 0; a < 3; ++a) d2 += (budget[3 * f + a] - converged[3 * f + a]) * (budget[3 * f + a] - converged[3 * f + a]);
+        sum += d2;
+    }
+    const double rms = sqrt(sum / frames);
+    printf("  hem off the converged path by %.1f mm (rms over 2 s)\n", 1000 * rms);
+    assert_true(rms < 0.1);
 }
 
 static int32_t last_warning, last_error;
@@ -411,6 +478,7 @@ int main(void)
         cmocka_unit_test(stiff_100_is_stable_at_frame_rate),
         cmocka_unit_test(undamped_sheet_never_gains_energy),
         cmocka_unit_test(few_newton_steps_never_gain_energy),
+        cmocka_unit_test(a_budget_step_keeps_up_with_moving_pins),
         cmocka_unit_test(unconverged_steps_are_counted_and_logged),
         cmocka_unit_test(semi_implicit_reports_unconverged_substeps),
         cmocka_unit_test(implicit_surfaces_fit_the_memory_bound),
