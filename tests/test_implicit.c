@@ -469,6 +469,17 @@ static void scene_file_selects_implicit(void** state)
     assert_int_equal(scene.surface_def.newton_iterations, 7);
     assert_true(fabs((double)scene.surface_def.solver_tolerance - 0.05) < 1e-7);
     free(workspace);
+    /* Tethers with one Newton step: refused at the key, with the core's reason. */
+    const char* tethered = "{\"format\": \"drape-scene/1\", \"surface\": {\"shape\": \"rectangle\", \"size\": [1, 1], "
+                           "\"resolution\": [8, 8]}, \"simulation\": {\"integrator\": \"implicit\", \"time_step\": 0.0166667, "
+                           "\"iterations\": 3, \"tethers\": true, \"newton_iterations\": 1}}";
+    assert_int_equal(drape_scene_workspace_size(tethered, strlen(tethered), &bytes, &error), DRAPE_SCENE_OK);
+    workspace = malloc(bytes);
+    assert_non_null(workspace);
+    assert_int_equal(drape_scene_parse(tethered, strlen(tethered), workspace, bytes, &scene, &error), DRAPE_SCENE_ERROR_SCENE);
+    assert_string_equal(error.path, "simulation.newton_iterations");
+    assert_non_null(strstr(error.message, "newton_iterations >= 2"));
+    free(workspace);
 }
 
 int main(void)

@@ -1226,6 +1226,11 @@ static drape_scene_result read_simulation(loader* L, int32_t index) {
     WITH_KEY(L, status, "newton_iterations", v[11], read_int32(L, v[11], 1, 1000, "", &def->newton_iterations));
     WITH_KEY(L, status, "tethers", v[12], read_boolean(L, v[12], &def->tethers));
     WITH_KEY(L, status, "self_collision", v[13], read_boolean(L, v[13], &def->self_collision));
+    /* Said at the key rather than left to the core's refusal: one Newton step cannot hold tethers. */
+    if (status == DRAPE_SCENE_OK && v[11] >= 0 && def->tethers && def->integrator == DRAPE_INTEGRATOR_IMPLICIT &&
+        def->newton_iterations < 2) {
+        status = fail_key(L, "newton_iterations", v[11], drape_message_string(DRAPE_MESSAGE_TETHERS_NEWTON));
+    }
     return status != DRAPE_SCENE_OK ? status : boundary_ok;
 }
 
