@@ -476,6 +476,19 @@ static void add_row(drape_real* out, const drape_real* t, drape_real w, int32_t 
     for (int32_t k = 0; k < m; ++k) out[k] += w * t[k];
 }
 
+/* Row l of entry e of a membrane term's block, A (c1 a1 a1^T + c2 a2 a2^T + tension I), into t. */
+static void membrane_row(const implicit_level* lv, int32_t l, int e, drape_real c1, drape_real c2, const drape_real* tension,
+                         drape_real* t)
+{
+    const int32_t m = lv->m, row = m * l;
+    const int ra = block_row[e], ca = block_column[e];
+    const drape_real* a1r = lv->a1[ra] + row, *a1c = lv->a1[ca] + row, *a2r = lv->a2[ra] + row, *a2c = lv->a2[ca] + row;
+    const drape_real diagonal = ra == ca ? 1 : 0;
+    DRAPE_SIMD_LOOP("omp simd")
+    for (int32_t k = 0; k < m; ++k)
+        t[k] = lv->area1[k] * lv->area2[l] * (c1 * a1r[k] * a1c[k] + c2 * a2r[k] * a2c[k] + diagonal * tension[row + k]);
+}
+
 /* The 3x3 diagonal blocks of A, inverted in place (0 on held nodes). Uses the level's u and r
  * (for T) and b (per-column weights), free until the solve. */
 static void level_blocks(const implicit_level* lv, const surface_coefficients* co, int curvature, drape_real h)
@@ -496,16 +509,8 @@ static void level_blocks(const implicit_level* lv, const surface_coefficients* c
     for (int32_t l = 0; l < n; ++l) {
         const int32_t row = m * l;
         for (int e = 0; e < 6; ++e) {
-            const int ra = block_row[e], ca = block_column[e];
-            const drape_real* a1r = lv->a1[ra] + row, *a1c = lv->a1[ca] + row, *a2r = lv->a2[ra] + row, *a2c = lv->a2[ca] + row;
-            drape_real* t = T[e] + row;
-            DRAPE_SIMD_LOOP("omp simd")
-            for (int32_t k = 0; k < m; ++k) {
-                const drape_real A = lv->area1[k] * lv->area2[l];
-                t[k] = 8 * A * co->phi[0] * a1r[k] * a1c[k] + 2 * A * co->phi[1] * a2r[k] * a2c[k] +
-                       (ra == ca ? A * lv->t1[row + k] : 0);
-            }
-            add_row_pairs(B[e] + row, t, e1s, 1, m);
+            membrane_row(lv, l, e, 8 * co->phi[0], 2 * co->phi[1], lv->t1, T[e] + row);
+            add_row_pairs(B[e] + row, T[e] + row, e1s, 1, m);
         }
     }
     /* D2 = (r[q + 1] - r[q]) e2: 2 A Phi1 a1 a1^T + 8 A Phi2 a2 a2^T + A t2 I, times e2^2, on rows q and q + 1. */
@@ -513,17 +518,9 @@ static void level_blocks(const implicit_level* lv, const surface_coefficients* c
         const int32_t row = m * l, q = l < n - 1 ? l : n - 2;
         const drape_real e2 = lv->inv_h2 * lv->w2[l], e2s = e2 * e2;
         for (int e = 0; e < 6; ++e) {
-            const int ra = block_row[e], ca = block_column[e];
-            const drape_real* a1r = lv->a1[ra] + row, *a1c = lv->a1[ca] + row, *a2r = lv->a2[ra] + row, *a2c = lv->a2[ca] + row;
-            drape_real* t = T[e] + row;
-            DRAPE_SIMD_LOOP("omp simd")
-            for (int32_t k = 0; k < m; ++k) {
-                const drape_real A = lv->area1[k] * lv->area2[l];
-                t[k] = 2 * A * co->phi[1] * a1r[k] * a1c[k] + 8 * A * co->phi[2] * a2r[k] * a2c[k] +
-                       (ra == ca ? A * lv->t2[row + k] : 0);
-            }
-            add_row(B[e] + m * q, t, e2s, m);
-            add_row(B[e] + m * (q + 1), t, e2s, m);
+            membrane_row(lv, l, e, 2 * co->phi[1], 8 * co->phi[2], lv->t2, T[e] + row);
+            add_row(B[e] + m * q, T[e] + row, e2s, m);
+            add_row(B[e] + m * (q + 1), T[e] + row, e2s, m);
         }
     }
     /* The shear couples D1 and D2 at the node itself: 2 A Phi1 (a2 a1^T + a1 a2^T), times the signs
