@@ -1349,6 +1349,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
     const drape_real inv_h = 1 / h;
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - st->xn[a][i]) * inv_h;
+    int projected = 0;
     if (tethers_in_solve(s, effects)) {
         /* What the solve left past a limit goes back now, so that the energy check below sees
          * where the step ends: an unconverged solve can leave a node well past its limit, and
@@ -1367,14 +1368,16 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             for (int a = 0; a < 3; ++a)
                 for (int32_t i = 0; i < s->count; ++i) v[a][i] *= lv->free[i];
             stress_current = 0;
+            projected = 1;
         }
     }
-    if (!converged) {
+    if (!converged || projected) {
         /* A converged backward Euler step of a conservative system cannot gain energy: at the
          * minimum, M (v - v_n) / h = -grad E + f_ext - drag, and the balance loses |v - v_n|_M^2 / 2
          * and more. A step that stopped short of the minimum has no such bound (loose CG solves
          * at one Newton step gained 3 to 10 times the gravity swing in 2 s on the hanging square),
-         * so its end is held to its start: whatever K + E + T - f_ext . x gained beyond the wind's
+         * so its end is held to its start (and so is a step whose tethers' projection, outside the
+         * minimisation, moved a node): whatever K + E + T - f_ext . x gained beyond the wind's
          * work, in the held nodes' frame (above), the free nodes' velocities in that frame give
          * back, scaled as one. */
         if (!stress_current) end_energy = stress_pass(&work, parallel, pass_flags);

@@ -115,7 +115,7 @@ typedef struct surface {
     int32_t newton_last_iterations;     ///< implicit: of the last substep
     drape_real newton_last_residual;    ///< implicit: of the last substep
     int32_t unconverged_steps;          ///< implicit and semi-implicit substeps that stopped short of their tolerance
-    int32_t energy_limited_steps;       ///< implicit: unconverged substeps whose energy gain was given back
+    int32_t energy_limited_steps;       ///< implicit: substeps whose energy gain was given back (src/implicit.c)
     struct implicit_state* implicit;    ///< the implicit solver's arrays (src/implicit.h); NULL for the other schemes
     constraint_list pins, forces; ///< records in the world's constraint store (src/constraints.h)
     void* user_data;

@@ -425,8 +425,9 @@ typedef struct drape_surface_info {
     int32_t self_rollbacks;  ///< self-collision: nodes the fail-safe put back to their start of the last step. (0.3)
     int32_t self_overloaded_steps; ///< self-collision: steps that ran out of its work budget (docs/self-collision.md),
                                    ///< since creation; each is logged. (0.3)
-    int32_t energy_limited_steps;  ///< implicit: unconverged substeps that would have gained energy and gave it back
-                                   ///< from their velocities (docs/implicit.md, "Few Newton steps"), since creation. (0.3)
+    int32_t energy_limited_steps;  ///< implicit: substeps that would have gained energy (unconverged, or moved by the
+                                   ///< tethers' projection) and gave it back from their velocities (docs/implicit.md,
+                                   ///< "Few Newton steps"), since creation. (0.3)
 } drape_surface_info;
 
 /// Energies of a surface in joules: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).
