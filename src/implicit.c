@@ -39,6 +39,7 @@
 
 #include <math.h>
 #include <string.h>
+
 /* Smoothing of the V-cycle: damped block Jacobi, NU sweeps before and after the coarse
  * correction (the same both sides, so the preconditioner is symmetric as CG needs), OMEGA below
  * 2 / lambda_max(D^-1 A) for the grid's 13-point stencils; the coarsest level takes more sweeps. */
@@ -63,9 +64,7 @@
  * src/tethers.c, takes the rest). One-sided and continuously differentiable, it is an energy
  * like the others to Newton and the line search, so tethers cannot make a step gain energy the
  * way a position projection alone does. */
-#ifndef TETHER_INERTIA
 #define TETHER_INERTIA 1000
-#endif
 
 #ifndef DRAPE_IMPLICIT_PRECONDITIONER
 #define DRAPE_IMPLICIT_PRECONDITIONER 1 /* 1: multigrid V-cycle; 0: block Jacobi (for measurements) */
@@ -1427,4 +1426,18 @@ void drape_implicit_stiffness_times(const drape_world* world, surface* s, uint32
     }
     s->implicit->wide = world->model_flags & MODEL_WIDE;
     level_apply(lv, &s->coefficients, curvature, 1, u, out);
+}
+
+void drape_implicit_block_inverses(surface* s, uint32_t effects, drape_real* const out[6])
+{
+    implicit_level* lv = &s->implicit->level[0];
+    freeze_fine(s, lv);
+    for (int32_t i = 0; i < s->count; ++i) {
+        lv->diag[i] = 1;
+        lv->fluid[i] = 0;
+        lv->free[i] = 1;
+    }
+    lv->tethered = 0;
+    level_blocks(lv, &s->coefficients, (effects & EFFECT_CURVATURE) != 0, 1);
+    for (int e = 0; e < 6; ++e) memcpy(out[e], lv->inv_block[e], sizeof(drape_real) * (size_t)s->count);
 }

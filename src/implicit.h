@@ -77,4 +77,9 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
 void drape_implicit_stiffness_times(const drape_world* world, surface* s, uint32_t effects, const drape_real* const u[3],
                                     drape_real* const out[3], int scattered);
 
+/// For tests: with the coefficients frozen at the current positions (pins ignored, unit masses, no
+/// damping, fluid or tethers), the inverses of the 3x3 diagonal blocks of I + K that the smoother
+/// uses on the fine level, into out (xx xy xz yy yz zz, one entry a node each).
+void drape_implicit_block_inverses(surface* s, uint32_t effects, drape_real* const out[6]);
+
 #endif

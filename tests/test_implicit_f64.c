@@ -97,6 +97,65 @@ static void stiffness_matches_hessian_under_tension(void** state)
     test_world_free(&tw);
 }
 
+/* The smoother's diagonal blocks, summed term by term along the rows, against the diagonal of
+ * the node-by-node product K e_j on a rumpled sheet with curvature: inv(I + K_jj) for every node. */
+static void diagonal_blocks_match_the_product(void** state)
+{
+    (void)state;
+    test_world tw;
+    drape_surface_id id;
+    surface* s = make_surface(&tw, 8, 10, &id);
+    uint64_t seed = 5;
+    for (int32_t i = 0; i < s->count; ++i) {
+        s->x[i] += 0.01 * test_random(&seed);
+        s->y[i] += 0.01 * test_random(&seed);
+        s->z[i] += 0.03 * test_random(&seed);
+    }
+    const int32_t count = s->count;
+    const uint32_t effects = s->effects_own;
+    assert_true((effects & EFFECT_CURVATURE) != 0);
+    drape_real* inv[6];
+    drape_real* u[3];
+    drape_real* ku[3];
+    for (int e = 0; e < 6; ++e) inv[e] = (drape_real*)calloc((size_t)count, sizeof(drape_real));
+    for (int a = 0; a < 3; ++a) {
+        u[a] = (drape_real*)calloc((size_t)count, sizeof(drape_real));
+        ku[a] = (drape_real*)calloc((size_t)count, sizeof(drape_real));
+    }
+    drape_implicit_block_inverses(s, effects, inv);
+    double worst = 0;
+    for (int32_t j = 0; j < count; ++j) {
+        double block[3][3];
+        for (int b = 0; b < 3; ++b) {
+            u[b][j] = 1;
+            drape_implicit_stiffness_times(tw.world, s, effects, (const drape_real* const*)u, ku, 1);
+            u[b][j] = 0;
+            for (int a = 0; a < 3; ++a) block[a][b] = (double)ku[a][j] + (a == b ? 1 : 0);
+        }
+        /* Symmetric: the product's block, inverted by cofactors, against the smoother's. */
+        const double c00 = block[1][1] * block[2][2] - block[1][2] * block[2][1];
+        const double c01 = block[0][2] * block[2][1] - block[0][1] * block[2][2];
+        const double c02 = block[0][1] * block[1][2] - block[0][2] * block[1][1];
+        const double det = block[0][0] * c00 + block[1][0] * c01 + block[2][0] * c02;
+        const double expected[6] = {c00 / det, c01 / det, c02 / det,
+                                    (block[0][0] * block[2][2] - block[0][2] * block[2][0]) / det,
+                                    (block[0][2] * block[1][0] - block[0][0] * block[1][2]) / det,
+                                    (block[0][0] * block[1][1] - block[0][1] * block[1][0]) / det};
+        for (int e = 0; e < 6; ++e) {
+            const double d = fabs(expected[e] - (double)inv[e][j]) / (fabs(expected[0]) + fabs(expected[3]) + fabs(expected[5]));
+            worst = d > worst ? d : worst;
+        }
+    }
+    printf("  worst relative difference of a block's inverse: %.3g\n", worst);
+    assert_true(worst < 1e-9);
+    for (int e = 0; e < 6; ++e) free(inv[e]);
+    for (int a = 0; a < 3; ++a) {
+        free(u[a]);
+        free(ku[a]);
+    }
+    test_world_free(&tw);
+}
+
 static void stiffness_is_positive_on_a_rumpled_sheet(void** state)
 {
     (void)state;
@@ -177,6 +236,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(stiffness_matches_hessian_under_tension),
         cmocka_unit_test(stiffness_is_positive_on_a_rumpled_sheet),
+        cmocka_unit_test(diagonal_blocks_match_the_product),
         cmocka_unit_test(converged_steps_are_first_order),
     };
     return cmocka_run_group_tests_name("implicit_f64", tests, NULL, NULL);
