@@ -30,6 +30,18 @@ static surface* make_surface(test_world* tw, int32_t m, int32_t n, drape_surface
     return s;
 }
 
+/* An 8 x 10 sheet with random offsets of 1 cm in the plane and 3 cm out of it. */
+static surface* make_rumpled_surface(test_world* tw, drape_surface_id* id, uint64_t* seed)
+{
+    surface* s = make_surface(tw, 8, 10, id);
+    for (int32_t i = 0; i < s->count; ++i) {
+        s->x[i] += 0.01 * test_random(seed);
+        s->y[i] += 0.01 * test_random(seed);
+        s->z[i] += 0.03 * test_random(seed);
+    }
+    return s;
+}
+
 /* |K u - (f(r - e u) - f(r + e u)) / 2e| / |...| and u . K u. */
 static double stiffness_check(test_world* tw, surface* s, uint64_t* seed, double* uku, int scattered)
 {
@@ -104,13 +116,8 @@ static void diagonal_blocks_match_the_product(void** state)
     (void)state;
     test_world tw;
     drape_surface_id id;
-    surface* s = make_surface(&tw, 8, 10, &id);
     uint64_t seed = 5;
-    for (int32_t i = 0; i < s->count; ++i) {
-        s->x[i] += 0.01 * test_random(&seed);
-        s->y[i] += 0.01 * test_random(&seed);
-        s->z[i] += 0.03 * test_random(&seed);
-    }
+    surface* s = make_rumpled_surface(&tw, &id, &seed);
     const int32_t count = s->count;
     const uint32_t effects = s->effects_own;
     assert_true((effects & EFFECT_CURVATURE) != 0);
@@ -161,13 +168,8 @@ static void stiffness_is_positive_on_a_rumpled_sheet(void** state)
     (void)state;
     test_world tw;
     drape_surface_id id;
-    surface* s = make_surface(&tw, 8, 10, &id);
     uint64_t seed = 11;
-    for (int32_t i = 0; i < s->count; ++i) {
-        s->x[i] += 0.01 * test_random(&seed);
-        s->y[i] += 0.01 * test_random(&seed);
-        s->z[i] += 0.03 * test_random(&seed);
-    }
+    surface* s = make_rumpled_surface(&tw, &id, &seed);
     for (int trial = 0; trial < 20; ++trial) {
         double uku = 0;
         const double error = stiffness_check(&tw, s, &seed, &uku, trial & 1);
