@@ -195,6 +195,9 @@ void drape_implicit_init(surface* s)
     implicit_state* st = s->implicit;
     for (int a = 0; a < 3; ++a) memset(st->vn[a], 0, sizeof(drape_real) * (size_t)s->count);
     st->extrapolate = 0;
+    /* level_blocks reads every node's tether direction (times 0 where no tether acts): finite from
+     * here on, as only unit directions are written. */
+    for (int a = 0; a < 3; ++a) memset(st->level[0].tether_dir[a], 0, sizeof(drape_real) * (size_t)s->count);
     for (int32_t L = 0; L < st->level_count; ++L) {
         implicit_level* lv = &st->level[L];
         if (L == 0) {
@@ -920,7 +923,6 @@ static void tether_system(const surface* s, implicit_level* lv)
     for (int32_t i = 0; i < s->count; ++i) {
         drape_real dir[3], d, L;
         lv->tether_k[i] = 0;
-        for (int a = 0; a < 3; ++a) lv->tether_dir[a][i] = 0; /* level_blocks reads every node's */
         if (lv->free[i] == 0 || !tether_excess(s, i, dir, &d, &L)) continue;
         const drape_real k = TETHER_INERTIA / s->inv_mass[i];
         lv->diag[i] += k * (1 - L / d);
@@ -1163,25 +1165,28 @@ static int32_t solve(surface* s, int curvature, drape_real h, double* relative)
 }
 
 /* The step's energy over the free nodes in a frame that moves at the velocity frame: K + E + T -
- * f_ext . (x - travelled frame), K from the velocities v less frame, E the internal energy given,
- * T the tethers' energy in the solve. */
+ * f_ext . (x - travelled frame), K from the velocities v less frame (into *kinetic when given), E
+ * the internal energy given, T the tethers' energy in the solve. */
 static double step_energy(const surface* s, const implicit_level* lv, uint32_t effects, drape_real h, double internal,
-                          drape_real* const v[3], const drape_real frame[3], drape_real travelled)
+                          drape_real* const v[3], const drape_real frame[3], drape_real travelled, double* kinetic)
 {
     const implicit_state* st = s->implicit;
     const drape_real* const x[3] = {s->x, s->y, s->z};
     const int tethered = tethers_in_solve(s, effects);
-    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
+    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0}, moving[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
     for (int32_t i = 0; i < s->count; ++i) {
         if (lv->free[i] == 0) continue;
-        double node = 0;
+        double node = 0, k = 0;
         for (int a = 0; a < 3; ++a) {
             const double w = (double)(v[a][i] - frame[a]);
-            node += 0.5 * w * w / (double)s->inv_mass[i] - (double)st->fext[a][i] * (double)(x[a][i] - travelled * frame[a]);
+            k += 0.5 * w * w / (double)s->inv_mass[i];
+            node -= (double)st->fext[a][i] * (double)(x[a][i] - travelled * frame[a]);
         }
         if (tethered) node += tether_energy(s, i, h, NULL);
-        lane[i % SUM_LANES] += node;
+        lane[i % SUM_LANES] += node + k;
+        moving[i % SUM_LANES] += k;
     }
+    if (kinetic) *kinetic = lanes_total(moving);
     return internal + lanes_total(lane);
 }
 
@@ -1256,7 +1261,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             if (lv->free[i] == 0)
                 for (int a = 0; a < 3; ++a) pin_work -= (double)f[a][i] * (double)(x[a][i] - st->xn[a][i] - h * frame[a]);
     }
-    const double start_energy = step_energy(s, lv, effects, h, st->internal_start + pin_work, st->vn, frame, 0);
+    const double start_energy = step_energy(s, lv, effects, h, st->internal_start + pin_work, st->vn, frame, 0, NULL);
     /* Start from x_n + h (2 v_n - v_n-1), the path at constant acceleration, after a converged
      * step, else from x_n + h v_n: after a step that stopped short of the tolerance, v_n carries
      * its error and the extrapolation doubles it (at one Newton step a frame the hanging square
@@ -1292,10 +1297,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         cg_total += solve(s, curvature, h, &cg_relative);
         newton += 1;
         /* -grad . dx = grad^T H^-1 grad: the Newton decrement, squared (an energy). */
-        for (int e = 0; e < SUM_LANES; ++e) lane[e] = 0;
-        for (int a = 0; a < 3; ++a)
-            for (int32_t i = 0; i < s->count; ++i) lane[i % SUM_LANES] += (double)st->grad[a][i] * (double)dx[a][i];
-        const double slope = lanes_total(lane);
+        const double slope = dot_free(lv, st->grad, dx);
         if (newton == 1) reference = sqrt(-slope > 0 ? scale - slope : scale);
         decrement = -slope > 0 ? sqrt(-slope) : 0;
         if (!(slope < 0)) {
@@ -1380,15 +1382,9 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
          * work, in the held nodes' frame (above), the free nodes' velocities in that frame give
          * back, scaled as one. */
         if (!stress_current) end_energy = stress_pass(&work, parallel, pass_flags);
-        const double gained =
-            step_energy(s, lv, effects, h, end_energy, v, frame, h) - start_energy - wind_work(world, s, lv, effects, h, frame);
-        for (int e = 0; e < SUM_LANES; ++e) lane[e] = 0;
-        for (int a = 0; a < 3; ++a)
-            for (int32_t i = 0; i < s->count; ++i) {
-                const double w = (double)(v[a][i] - frame[a]);
-                lane[i % SUM_LANES] += 0.5 * (double)lv->free[i] * w * w / (double)s->inv_mass[i];
-            }
-        const double kinetic = lanes_total(lane);
+        double kinetic = 0;
+        const double gained = step_energy(s, lv, effects, h, end_energy, v, frame, h, &kinetic) - start_energy -
+                              wind_work(world, s, lv, effects, h, frame);
         if (gained > 0 && kinetic > 0) {
             const drape_real keep = gained < kinetic ? (drape_real)sqrt(1 - gained / kinetic) : 0;
             for (int a = 0; a < 3; ++a)
