@@ -990,6 +990,16 @@ static double lanes_total(const double lane[SUM_LANES])
     return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
 }
 
+/* Adds values[j], the terms of nodes first + j, to their lanes, in the nodes' order. */
+static void lanes_add(double lane[SUM_LANES], const double* values, int32_t first, int32_t count)
+{
+    for (int32_t j = 0; j < count; ++j) lane[(first + j) % SUM_LANES] += values[j];
+}
+
+/* The per-node terms of a sum are computed SUM_CHUNK nodes at a time into a buffer, in a loop
+ * that vectorises, and then added to their lanes. */
+#define SUM_CHUNK 64
+
 /* The gradient of the incremental potential at x (from the internal force in fx, fy, fz) into
  * grad, zero on held nodes. */
 static void gradient(const drape_world* world, surface* s, uint32_t effects, drape_real h)
@@ -1043,24 +1053,30 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
     const drape_real* const x[3] = {s->x, s->y, s->z};
     const drape_real inv_h = 1 / h, inv_h2 = inv_h * inv_h;
     const int tethered = tethers_in_solve(s, effects);
-    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
+    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0}, node[SUM_CHUNK];
     for (int32_t l = 0; l < s->n; ++l)
-        for (int32_t k = 0; k < m; ++k) {
-            const int32_t i = k + m * l;
-            if (lv->free[i] == 0) continue;
-            const drape_real mass = 1 / s->inv_mass[i], area = s->area1[k] * s->area2[l];
-            drape_real dx[3];
-            double node = 0;
-            for (int a = 0; a < 3; ++a) {
-                dx[a] = x[a][i] - st->xn[a][i];
-                const drape_real di = dx[a] - h * st->vn[a][i];
-                node += 0.5 * (double)(mass * inv_h2) * (double)di * (double)di +
-                        0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] - (double)st->fext[a][i] * (double)dx[a];
+        for (int32_t k0 = 0; k0 < m; k0 += SUM_CHUNK) {
+            const int32_t first = k0 + m * l, count = m - k0 < SUM_CHUNK ? m - k0 : SUM_CHUNK;
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t j = 0; j < count; ++j) {
+                const int32_t i = first + j;
+                const drape_real mass = 1 / s->inv_mass[i], area = s->area1[k0 + j] * s->area2[l];
+                drape_real dx[3];
+                double e = 0;
+                for (int a = 0; a < 3; ++a) {
+                    dx[a] = x[a][i] - st->xn[a][i];
+                    const drape_real di = dx[a] - h * st->vn[a][i];
+                    e += 0.5 * (double)(mass * inv_h2) * (double)di * (double)di +
+                         0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] - (double)st->fext[a][i] * (double)dx[a];
+                }
+                const drape_real along = s->nx[i] * (dx[0] - h * u[0]) + s->ny[i] * (dx[1] - h * u[1]) + s->nz[i] * (dx[2] - h * u[2]);
+                e += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
+                node[j] = lv->free[i] != 0 ? e : 0;
             }
-            const drape_real along = s->nx[i] * (dx[0] - h * u[0]) + s->ny[i] * (dx[1] - h * u[1]) + s->nz[i] * (dx[2] - h * u[2]);
-            node += 0.5 * (double)(nu * area * inv_h) * (double)along * (double)along;
-            if (tethered) node += tether_energy(s, i, h, NULL);
-            lane[i % SUM_LANES] += node;
+            if (tethered)
+                for (int32_t j = 0; j < count; ++j)
+                    if (lv->free[first + j] != 0) node[j] += tether_energy(s, first + j, h, NULL);
+            lanes_add(lane, node, first, count);
         }
     return lanes_total(lane);
 }
@@ -1114,8 +1130,12 @@ static void build_system(const drape_world* world, surface* s, uint32_t effects,
 static double dot_free(const implicit_level* lv, drape_real* const a[3], drape_real* const b[3])
 {
     double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
-    for (int c = 0; c < 3; ++c)
-        for (int32_t i = 0; i < lv->count; ++i) lane[i % SUM_LANES] += (double)a[c][i] * (double)b[c][i];
+    for (int c = 0; c < 3; ++c) {
+        int32_t i = 0;
+        for (; i + SUM_LANES <= lv->count; i += SUM_LANES)
+            for (int j = 0; j < SUM_LANES; ++j) lane[j] += (double)a[c][i + j] * (double)b[c][i + j];
+        for (; i < lv->count; ++i) lane[i % SUM_LANES] += (double)a[c][i] * (double)b[c][i];
+    }
     return lanes_total(lane);
 }
 
@@ -1174,17 +1194,27 @@ static double step_energy(const surface* s, const implicit_level* lv, uint32_t e
     const drape_real* const x[3] = {s->x, s->y, s->z};
     const int tethered = tethers_in_solve(s, effects);
     double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0}, moving[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
-    for (int32_t i = 0; i < s->count; ++i) {
-        if (lv->free[i] == 0) continue;
-        double node = 0, k = 0;
-        for (int a = 0; a < 3; ++a) {
-            const double w = (double)(v[a][i] - frame[a]);
-            k += 0.5 * w * w / (double)s->inv_mass[i];
-            node -= (double)st->fext[a][i] * (double)(x[a][i] - travelled * frame[a]);
+    double node[SUM_CHUNK], kinetic_node[SUM_CHUNK];
+    for (int32_t first = 0; first < s->count; first += SUM_CHUNK) {
+        const int32_t count = s->count - first < SUM_CHUNK ? s->count - first : SUM_CHUNK;
+        DRAPE_SIMD_LOOP("omp simd")
+        for (int32_t j = 0; j < count; ++j) {
+            const int32_t i = first + j;
+            double e = 0, k = 0;
+            for (int a = 0; a < 3; ++a) {
+                const double w = (double)(v[a][i] - frame[a]);
+                k += 0.5 * w * w / (double)s->inv_mass[i];
+                e -= (double)st->fext[a][i] * (double)(x[a][i] - travelled * frame[a]);
+            }
+            node[j] = lv->free[i] != 0 ? e : 0;
+            kinetic_node[j] = lv->free[i] != 0 ? k : 0;
         }
-        if (tethered) node += tether_energy(s, i, h, NULL);
-        lane[i % SUM_LANES] += node + k;
-        moving[i % SUM_LANES] += k;
+        if (tethered)
+            for (int32_t j = 0; j < count; ++j)
+                if (lv->free[first + j] != 0) node[j] += tether_energy(s, first + j, h, NULL);
+        for (int32_t j = 0; j < count; ++j) node[j] += kinetic_node[j];
+        lanes_add(lane, node, first, count);
+        lanes_add(moving, kinetic_node, first, count);
     }
     if (kinetic) *kinetic = lanes_total(moving);
     return internal + lanes_total(lane);
@@ -1276,11 +1306,17 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
 
     /* The energy scale of the step: twice the kinetic energy at t plus the energy a free fall
      * under the external forces gains over h, sum (|m v_n|^2 + h^2 |f_ext|^2) / m. */
-    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};
+    double lane[SUM_LANES] = {0, 0, 0, 0, 0, 0, 0, 0}, node[SUM_CHUNK];
     for (int a = 0; a < 3; ++a)
-        for (int32_t i = 0; i < s->count; ++i) {
-            const double v2 = (double)st->vn[a][i] * (double)st->vn[a][i], hf = (double)h * (double)st->fext[a][i];
-            lane[i % SUM_LANES] += (double)lv->free[i] * (v2 / (double)s->inv_mass[i] + hf * hf * (double)s->inv_mass[i]);
+        for (int32_t first = 0; first < s->count; first += SUM_CHUNK) {
+            const int32_t count = s->count - first < SUM_CHUNK ? s->count - first : SUM_CHUNK;
+            DRAPE_SIMD_LOOP("omp simd")
+            for (int32_t j = 0; j < count; ++j) {
+                const int32_t i = first + j;
+                const double v2 = (double)st->vn[a][i] * (double)st->vn[a][i], hf = (double)h * (double)st->fext[a][i];
+                node[j] = (double)lv->free[i] * (v2 / (double)s->inv_mass[i] + hf * hf * (double)s->inv_mass[i]);
+            }
+            lanes_add(lane, node, first, count);
         }
     const double scale = lanes_total(lane);
     drape_integrator_run_bands(world, s, parallel, gather_task, &work);
@@ -1342,7 +1378,11 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             converged = 1;
             break;
         }
+        /* The forces at the iterate: for the next Newton step's gradient, and at the last one for
+         * a moving pin's work (src/effects.c), which reads them after the step. */
+        if (newton == s->newton_iterations && !s->pins_moving) break;
         drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+        if (newton == s->newton_iterations) break;
         gradient(world, s, effects, h);
         potential = trial_energy + trial_rest;
     }
