@@ -330,8 +330,11 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
             }
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
             /* The solve left the held nodes at v = 0: the pins give them their path's velocity back
-             * (and count their work), and the tethers' projection takes what the solve left past a
-             * limit (src/tethers.h's hook for this scheme). */
+             * (and count their work). What the solve left past a tether's limit went back inside the
+             * step, before its energy check (src/implicit.c); this projection takes what contact or a
+             * custom effect moved past one since, and again a node that the first one's rounding
+             * left a hair past (its margin, a relative 1e-6 of the limit, can be under an ulp of the
+             * coordinates next to a pin: 8e-8 of the limit past, on the 32 x 32 tethered square). */
             if (effects & EFFECT_PINS) drape_effects_apply_pins(world, s, 0, s->count, &work.path);
             if (tethered) s->tether_work[0] += drape_tethers_project(s, 0, s->count, h);
             if (step + 1 < substeps && (step + 1) % self_every == 0) drape_self_collision_step(world, s, 0);
