@@ -1,6 +1,9 @@
 /* Golden digests, the body shared by tests/test_golden.c (float) and tests/test_golden_f64.c
- * (double): each of the seven sample scenes is loaded through the public scene loader, stepped a
- * fixed number of iterations and the bytes of its final positions and velocities (the drape_real
+ * (double): each of the seven sample scenes, and the fixture rows of every other integrator
+ * (tests/fixtures/scenes/golden: Verlet, semi-implicit, implicit at its default and with the game
+ * preset, and Euler, each with a moving and turning pin, tethers, a moving fluid, a moving sphere
+ * and a custom effect, one also with self-collision), is loaded through the public scene loader,
+ * stepped a fixed number of iterations and the bytes of its final positions and velocities (the drape_real
  * arrays of drape_surface_get_positions and _get_velocities, x, y, z per node in node order) are
  * hashed with 64-bit FNV-1a. The digests must equal the ones recorded in the suite's table, and
  * every way of running the same build must give them: without task callbacks and with the sample
@@ -38,20 +41,41 @@
 
 /// One row of a recorded table: a scene, its iterations and the digests after them.
 typedef struct golden_digest {
-    const char* scene;   ///< samples/scenes/<scene>.json
+    const char* scene;   ///< samples/scenes/<scene>.json; a name with a slash, tests/fixtures/scenes/<scene>.json
     int32_t iterations;  ///< drape_world_step calls with the scene's time step
     uint64_t positions;  ///< FNV-1a of the final positions' bytes
     uint64_t velocities; ///< FNV-1a of the final velocities' bytes
 } golden_digest;
 
-#define GOLDEN_SCENE_COUNT 7
+#define GOLDEN_SCENE_COUNT 13
 
-/// The scenes and their iterations, those of tests/dist/check_targets.sh; the recorded tables
-/// must list them in this order.
+/// The scenes and their iterations (the first seven are those of tests/dist/check_targets.sh);
+/// the recorded tables must list them in this order.
 static const golden_digest golden_scenes[GOLDEN_SCENE_COUNT] = {
     {"flag8", 2000, 0, 0},     {"flag", 500, 0, 0},     {"flag_wind", 300, 0, 0}, {"photo40", 200, 0, 0},
     {"armchair", 100, 0, 0}, {"crumpled", 40, 0, 0}, {"curtain", 10, 0, 0},
+    {"golden/euler_effects", 150, 0, 0}, {"golden/verlet", 150, 0, 0}, {"golden/semi_implicit", 72, 0, 0},
+    {"golden/implicit", 36, 0, 0}, {"golden/implicit_game", 36, 0, 0}, {"golden/implicit_self", 36, 0, 0},
 };
+
+/// The custom effect of the fixture rows: a swirl of 0.02 N per kg about the vertical in the
+/// forces phase, and a floor at y = -0.2 m in the constrain phase (no libm: the same bytes on every
+/// target).
+static void golden_custom_effect(drape_effect_state* state, void* user)
+{
+    (void)user;
+    for (int32_t i = 0; i < state->node_count; ++i) {
+        if (state->phase == DRAPE_EFFECT_PHASE_FORCES) {
+            if (!(state->inverse_mass[i] > 0)) continue;
+            const drape_real weight = (drape_real)0.02 / state->inverse_mass[i];
+            state->fx[i] -= weight * (state->z[i] + (drape_real)state->origin[2]);
+            state->fz[i] += weight * (state->x[i] + (drape_real)state->origin[0]);
+        } else if (state->y[i] + (drape_real)state->origin[1] < (drape_real)-0.2) {
+            state->y[i] = (drape_real)-0.2 - (drape_real)state->origin[1];
+            if (state->vy[i] < 0) state->vy[i] = 0;
+        }
+    }
+}
 
 /// What a suite hands to golden_run_suite: its recorded table and its name for messages.
 typedef struct golden_suite {
@@ -94,7 +118,8 @@ static void golden_run(const golden_digest* entry, int32_t threads, int32_t vect
                        golden_tasks* tasks, uint32_t* avx2_kernels)
 {
     char path[256];
-    snprintf(path, sizeof path, "samples/scenes/%s.json", entry->scene);
+    const int fixture = strchr(entry->scene, '/') != NULL;
+    snprintf(path, sizeof path, "%s/%s.json", fixture ? "tests/fixtures/scenes" : "samples/scenes", entry->scene);
     size_t length = 0;
     char* text = test_read_file(path, &length, 0);
     if (text == NULL) fail_msg("%s: cannot read (run the suite from the repository's root)", path);
@@ -108,6 +133,7 @@ static void golden_run(const golden_digest* entry, int32_t threads, int32_t vect
         fail_msg("%s:%d:%d: %s: %s", path, (int)error.line, (int)error.column, error.path, error.message);
     }
     free(text);
+    if (fixture) scene.surface_def.effect = golden_custom_effect;
 
     drape_task_pool* pool = NULL;
     scene.world_def.vector_instructions = vectors;
@@ -239,6 +265,12 @@ GOLDEN_TEST(3, golden_photo40)
 GOLDEN_TEST(4, golden_armchair)
 GOLDEN_TEST(5, golden_crumpled)
 GOLDEN_TEST(6, golden_curtain)
+GOLDEN_TEST(7, golden_euler_effects)
+GOLDEN_TEST(8, golden_verlet)
+GOLDEN_TEST(9, golden_semi_implicit)
+GOLDEN_TEST(10, golden_implicit)
+GOLDEN_TEST(11, golden_implicit_game)
+GOLDEN_TEST(12, golden_implicit_self)
 #undef GOLDEN_TEST
 
 /// With DRAPE_GOLDEN_PRINT=1, prints the digests the tests found as the suite's recorded table.
@@ -261,14 +293,16 @@ static int golden_print_table(void** state)
     return 0;
 }
 
-/// Runs the seven scenes' tests against the suite's recorded table.
+/// Runs the rows' tests against the suite's recorded table.
 static int golden_run_suite(const char* group, golden_suite* suite)
 {
     memset(suite->actual, 0, sizeof suite->actual);
     struct CMUnitTest tests[] = {
         cmocka_unit_test(golden_flag8),    cmocka_unit_test(golden_flag),     cmocka_unit_test(golden_flag_wind),
         cmocka_unit_test(golden_photo40),  cmocka_unit_test(golden_armchair), cmocka_unit_test(golden_crumpled),
-        cmocka_unit_test(golden_curtain),
+        cmocka_unit_test(golden_curtain),  cmocka_unit_test(golden_euler_effects), cmocka_unit_test(golden_verlet),
+        cmocka_unit_test(golden_semi_implicit), cmocka_unit_test(golden_implicit), cmocka_unit_test(golden_implicit_game),
+        cmocka_unit_test(golden_implicit_self),
     };
     for (size_t i = 0; i < sizeof tests / sizeof tests[0]; ++i) tests[i].initial_state = suite;
     golden_printed_suite = suite;

@@ -1,4 +1,4 @@
-/* Golden digests of the double build (DRAPE_DOUBLE, libdrape_f64.a): the seven sample scenes
+/* Golden digests of the double build (DRAPE_DOUBLE, libdrape_f64.a): the seven sample scenes and the fixture rows of the other integrators
  * after a fixed number of iterations, their final positions and velocities hashed byte for byte
  * (tests/golden.h says how) and compared with the digests recorded below, at 1, 2 and 4 threads
  * and with both kernel copies.
@@ -23,6 +23,12 @@ static const golden_digest golden_recorded[GOLDEN_SCENE_COUNT] = {
     {"armchair", 100, UINT64_C(0x8e51e7153ea36d1c), UINT64_C(0xdf3fe428ac0f03bd)},
     {"crumpled", 40, UINT64_C(0xc3e88cadb0e166c3), UINT64_C(0x1b105cc6aac48931)},
     {"curtain", 10, UINT64_C(0x03d5ae35ca21a64a), UINT64_C(0x996b36857e0e1172)},
+    {"golden/euler_effects", 150, UINT64_C(0x8b807ced22a6d811), UINT64_C(0xb798ca5372f55e56)},
+    {"golden/verlet", 150, UINT64_C(0x134c48bb6162e08c), UINT64_C(0xfc5601e8b99fca80)},
+    {"golden/semi_implicit", 72, UINT64_C(0xc2223a936a3cd535), UINT64_C(0x8df3e406025d1a6b)},
+    {"golden/implicit", 36, UINT64_C(0xd54b3ca0f02f4ecc), UINT64_C(0xd540de570ec06616)},
+    {"golden/implicit_game", 36, UINT64_C(0x938b5f2b75f9da8f), UINT64_C(0xb88dab48bfe8bf32)},
+    {"golden/implicit_self", 36, UINT64_C(0x3f89a7f3ce0259b4), UINT64_C(0x3ab4e706d9c49eac)},
 };
 
 int main(void)
