@@ -179,8 +179,9 @@ check-docs:
 test: check-core-deps check-headers check-readme check-docs check-install $(LIBSO) $(TEST_BIN) $(TOOL_BIN)
 	@failed=0; passed=0; \
 	for t in $(TEST_BIN); do \
-	  echo "== $$t"; \
+	  echo "== $$t"; start=$$(date +%s); \
 	  if DRAPE_BUILD=$(BUILD) $$t; then passed=$$((passed+1)); else failed=$$((failed+1)); echo "FAILED: $$t"; fi; \
+	  echo "== $$t: $$(( $$(date +%s) - start )) s"; \
 	done; \
 	echo "suites: $$passed passed, $$failed failed"; \
 	[ $$failed = 0 ]

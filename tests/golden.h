@@ -205,9 +205,13 @@ static void golden_scene_test(golden_suite* suite, int index)
     /* The same build, every way of running it: 1 (no callbacks), 2 and 4 threads, both kernel copies. */
     const int32_t threads[] = {-1, 1, 3};
     const int32_t vectors[] = {DRAPE_VECTORS_AUTO, DRAPE_VECTORS_BASELINE};
-    const size_t thread_cases = test_threads_wanted() ? 3 : 1;
+    /* The sanitizer build checks the recorded digests only: the other ways of running run the same
+     * code over the same bands (test_threads and make tsan check the pool), and at ten to thirty
+     * times the cost they made this suite most of CI's time. */
+    const int sanitized = test_sanitized();
+    const size_t thread_cases = test_threads_wanted() && !sanitized ? 3 : 1;
     for (size_t t = 0; t < thread_cases; ++t) {
-        for (size_t v = 0; v < sizeof vectors / sizeof vectors[0]; ++v) {
+        for (size_t v = 0; v < (sanitized ? 1 : sizeof vectors / sizeof vectors[0]); ++v) {
             if (t == 0 && v == 0) continue;
             if (v > 0 && !avx2_auto) continue; /* AUTO ran the baseline kernels already: nothing else to compare */
             golden_digest run;
@@ -233,6 +237,8 @@ static void golden_scene_test(golden_suite* suite, int index)
                "kernels agree\n",
                entry->scene, suite->build, (long long)enqueued[0], (long long)enqueued[1], (int)most_items,
                avx2_auto ? "AVX2" : "AUTO (the baseline: no AVX2 here)");
+    } else if (sanitized) {
+        printf("  %s (%s): sanitizer build: the recorded digests only\n", entry->scene, suite->build);
     } else {
         printf("  %s (%s): %s; DRAPE_TEST_THREADS=0: the runs with threads left out\n", entry->scene,
                suite->build, avx2_auto ? "AVX2 and baseline kernels agree" : "no AVX2 here: one kernel copy");
