@@ -93,7 +93,7 @@ static int32_t level_dims(int32_t m, int32_t n, int32_t dims[][2])
 
 #define LEVEL_NODE_ARRAYS 29 /* a1 a2 nn (9), t1 t2, diag, fluid, free, inv_block (6), u b r (9) */
 #define LEVEL_EDGE_ARRAYS 6
-#define FINE_EXTRA_ARRAYS 30 /* xn, vn, xk, fext, grad, ap, tether_k, tether_dir, contact_k, contact_dir, grip, u */
+#define FINE_EXTRA_ARRAYS 36 /* xn, vn, xk, fext, grad, ap, tether_k, tether_dir, contact_k, contact_dir, grip, u, xbar, vbar */
 
 static size_t reals_bytes(int32_t count) { return memory_align(sizeof(drape_real) * (size_t)count); }
 
@@ -111,7 +111,7 @@ size_t drape_implicit_bytes(int32_t m, int32_t n)
 
 /* Level L + 1 has at most (m / 2 + 1)(n / 2 + 1) <= 0.49 m n nodes when m, n >= 5, so all the
  * coarse levels together hold fewer nodes than the fine one: with 3 m + 3 n <= 2 m n reals of
- * edges per level, 29 + 29 + 18 + 2 reals a node bound the arrays, and each array rounds up by
+ * edges per level, 29 + 29 + FINE_EXTRA_ARRAYS + 2 reals a node bound the arrays, and each array rounds up by
  * less than MEMORY_ALIGN. */
 size_t drape_implicit_bytes_fixed(void)
 {
@@ -139,6 +139,8 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor)
         TAKE(st->fext[a], s->count);
         TAKE(st->grad[a], s->count);
         TAKE(st->ap[a], s->count);
+        TAKE(st->xbar[a], s->count);
+        TAKE(st->vbar[a], s->count);
         TAKE(st->level[0].tether_dir[a], s->count);
         TAKE(st->level[0].contact_dir[a], s->count);
         TAKE(st->level[0].contact_u[a], s->count);
@@ -201,6 +203,9 @@ void drape_implicit_init(surface* s)
     implicit_state* st = s->implicit;
     for (int a = 0; a < 3; ++a) memset(st->vn[a], 0, sizeof(drape_real) * (size_t)s->count);
     st->extrapolate = 0;
+    st->history = 0;
+    st->history_h = 0;
+    st->bdf2 = 0;
     /* level_blocks reads every node's tether direction (times 0 where no tether acts): finite from
      * here on, as only unit directions are written. */
     for (int a = 0; a < 3; ++a) {
@@ -1029,7 +1034,7 @@ static void contact_slip(const surface* s, const implicit_level* lv, int32_t i, 
     const drape_real x[3] = {s->x[i], s->y[i], s->z[i]};
     drape_real d[3], along = 0;
     for (int a = 0; a < 3; ++a) {
-        d[a] = x[a] - st->xn[a][i] - h * lv->contact_u[a][i];
+        d[a] = x[a] - st->bx[a][i] - h * lv->contact_u[a][i];
         along += d[a] * lv->contact_dir[a][i];
     }
     drape_real y2 = 0;
@@ -1127,6 +1132,31 @@ double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, ui
     st->internal_start = internal;
     if (save) *kinetic = drape_guard_kinetic(s);
     const size_t bytes = sizeof(drape_real) * (size_t)s->count;
+    /* BDF2 (docs/implicit.md, "Time schemes"): x_n+1 - 4/3 x_n + 1/3 x_n-1 = 2/3 h v_n+1 and
+     * v_n+1 - 4/3 v_n + 1/3 v_n-1 = 2/3 h a_n+1 are backward Euler of step h' = 2 h / 3 from the
+     * base xbar = (4 x_n - x_n-1) / 3 with the velocity vbar = (4 v_n - v_n-1) / 3. It needs the
+     * previous substep's start at the same step: xn, vn still hold it here. Without it (the first
+     * step, a change of step, a state set from outside) the history is that of the path at the
+     * acceleration at t, x_n-1 = x_n - h v_n + h^2 a / 2 and v_n-1 = v_n - h a (below, once the
+     * external forces are known): a backward Euler first step would leave an O(h) error in v_1
+     * (its velocity is the chord's), and the run would be first order. */
+    st->bdf2 = s->implicit_scheme == DRAPE_IMPLICIT_BDF2 || s->implicit_scheme == DRAPE_IMPLICIT_BDF2_PROJECTED;
+    const int synthesise = st->bdf2 && !(st->history && st->history_h == h);
+    if (synthesise) {
+        /* The internal force at t, M a less the external forces, into xbar for now. */
+        drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+        const drape_real* const f[3] = {s->fx, s->fy, s->fz};
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i) st->xbar[a][i] = f[a][i] * s->inv_mass[i];
+    } else if (st->bdf2) {
+        const drape_real* const x[3] = {s->x, s->y, s->z};
+        const drape_real* const v[3] = {s->vx, s->vy, s->vz};
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i) {
+                st->xbar[a][i] = (4 * x[a][i] - st->xn[a][i]) / 3;
+                st->vbar[a][i] = (4 * v[a][i] - st->vn[a][i]) / 3;
+            }
+    }
     /* The state at the start of this substep (the guard's backup holds the step's start). */
     memcpy(st->xn[0], s->x, bytes);
     memcpy(st->xn[1], s->y, bytes);
@@ -1144,7 +1174,13 @@ double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, ui
         memcpy(st->fext[a], force[a], bytes);
         memset(force[a], 0, bytes);
     }
-    (void)h;
+    if (synthesise)
+        for (int a = 0; a < 3; ++a)
+            for (int32_t i = 0; i < s->count; ++i) {
+                const drape_real acc = st->xbar[a][i] + st->fext[a][i] * s->inv_mass[i];
+                st->xbar[a][i] = st->xn[a][i] + (h * st->vn[a][i] - h * h * acc / 2) / 3;
+                st->vbar[a][i] = st->vn[a][i] + h * acc / 3;
+            }
     return internal;
 }
 
@@ -1182,8 +1218,8 @@ static void gradient(const drape_world* world, surface* s, uint32_t effects, dra
     for (int32_t l = 0; l < s->n; ++l) {
         const int32_t row = m * l;
         const drape_real* x = s->x + row, *y = s->y + row, *z = s->z + row;
-        const drape_real* xn0 = st->xn[0] + row, *xn1 = st->xn[1] + row, *xn2 = st->xn[2] + row;
-        const drape_real* vn0 = st->vn[0] + row, *vn1 = st->vn[1] + row, *vn2 = st->vn[2] + row;
+        const drape_real* xn0 = st->bx[0] + row, *xn1 = st->bx[1] + row, *xn2 = st->bx[2] + row;
+        const drape_real* vn0 = st->bv[0] + row, *vn1 = st->bv[1] + row, *vn2 = st->bv[2] + row;
         const drape_real* n0 = s->nx + row, *n1 = s->ny + row, *n2 = s->nz + row, *keep = lv->free + row;
         const drape_real* inv_mass = s->inv_mass + row;
         const drape_real* f[3] = {s->fx + row, s->fy + row, s->fz + row};
@@ -1241,8 +1277,8 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
                 drape_real dx[3];
                 double e = 0;
                 for (int a = 0; a < 3; ++a) {
-                    dx[a] = x[a][i] - st->xn[a][i];
-                    const drape_real di = dx[a] - h * st->vn[a][i];
+                    dx[a] = x[a][i] - st->bx[a][i];
+                    const drape_real di = dx[a] - h * st->bv[a][i];
                     e += 0.5 * (double)(mass * inv_h2) * (double)di * (double)di +
                          0.5 * (double)(gamma * area * inv_h) * (double)dx[a] * (double)dx[a] - (double)st->fext[a][i] * (double)dx[a];
                 }
@@ -1271,7 +1307,7 @@ static void start_from(surface* s, const implicit_level* lv, drape_real h, int e
     for (int a = 0; a < 3; ++a)
         for (int32_t i = 0; i < s->count; ++i)
             if (lv->free[i] != 0)
-                x[a][i] = st->xn[a][i] + h * (extrapolate ? 2 * st->vn[a][i] - st->xk[a][i] : st->vn[a][i]);
+                x[a][i] = st->bx[a][i] + h * (extrapolate ? 2 * st->bv[a][i] - st->xk[a][i] : st->bv[a][i]);
 }
 
 /* The system's per-level data at the current iterate. */
@@ -1426,6 +1462,128 @@ static double wind_work(const drape_world* world, const surface* s, const implic
     return (double)h * work;
 }
 
+/* The energy damping and drag take out of the free nodes over the step at the end velocities, in
+ * the held nodes' frame: h sum (gamma A |v - frame|^2 + nu A (n . (v - frame))^2). */
+static double dissipated(const drape_world* world, const surface* s, const implicit_level* lv, uint32_t effects, drape_real h,
+                         drape_real* const v[3], const drape_real frame[3])
+{
+    const double gamma = (effects & EFFECT_DAMPING) ? (double)s->material.damping : 0;
+    const double nu = (effects & EFFECT_FLUID) ? (double)world->fluid_viscosity : 0;
+    if (!(gamma > 0) && !(nu > 0)) return 0;
+    double total = 0;
+    for (int32_t l = 0; l < s->n; ++l)
+        for (int32_t k = 0; k < s->m; ++k) {
+            const int32_t i = k + s->m * l;
+            if (lv->free[i] == 0) continue;
+            const double area = (double)(s->area1[k] * s->area2[l]);
+            const double w[3] = {(double)(v[0][i] - frame[0]), (double)(v[1][i] - frame[1]), (double)(v[2][i] - frame[2])};
+            const double nv = (double)s->nx[i] * w[0] + (double)s->ny[i] * w[1] + (double)s->nz[i] * w[2];
+            total += gamma * area * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) + nu * area * nv * nv;
+        }
+    return (double)h * total;
+}
+
+/* Most a projection may scale the deforming velocities by in one step (the kinetic energy they carry
+ * by its square): a step that lost more gets the rest back over the next ones, if at all. */
+#define PROJECTION_MAX_SCALE 1.25
+
+/* The energy-momentum projection of the free nodes' velocities (Dinev et al. 2018: the smallest
+ * change in the mass metric that puts the energy on its target is a scaling): changes the kinetic
+ * energy by -gained (gained > 0: take it out; < 0: put it in, the scale at most
+ * PROJECTION_MAX_SCALE). With held nodes the velocities are scaled in their frame, as the check does;
+ * with none, only their deforming part: v = v_cm + w x (x - c) + d, the rigid part (the centre of
+ * mass's velocity and the spin w = I^-1 L) kept, d scaled, so that linear and angular momentum stay
+ * what the step left (d carries neither, so the kinetic energy splits as K_rigid + |d|_M^2 / 2). */
+static void project_velocities(surface* s, const implicit_level* lv, drape_real* const v[3], const drape_real frame[3],
+                               double gained, drape_real h)
+{
+    const drape_real* const x[3] = {s->x, s->y, s->z};
+    int32_t held = 0;
+    for (int32_t i = 0; i < s->count; ++i) held += lv->free[i] == 0;
+    double centre[3] = {0, 0, 0}, vcm[3] = {0, 0, 0}, spin[3] = {0, 0, 0};
+    if (held == 0) {
+        double mass = 0, L[3] = {0, 0, 0}, I[6] = {0, 0, 0, 0, 0, 0};
+        for (int32_t i = 0; i < s->count; ++i) {
+            const double m = 1 / (double)s->inv_mass[i];
+            mass += m;
+            for (int a = 0; a < 3; ++a) {
+                centre[a] += m * (double)x[a][i];
+                vcm[a] += m * (double)v[a][i];
+            }
+        }
+        for (int a = 0; a < 3; ++a) {
+            centre[a] /= mass;
+            vcm[a] /= mass;
+        }
+        for (int32_t i = 0; i < s->count; ++i) {
+            const double m = 1 / (double)s->inv_mass[i];
+            const double r[3] = {(double)x[0][i] - centre[0], (double)x[1][i] - centre[1], (double)x[2][i] - centre[2]};
+            const double w[3] = {(double)v[0][i] - vcm[0], (double)v[1][i] - vcm[1], (double)v[2][i] - vcm[2]};
+            L[0] += m * (r[1] * w[2] - r[2] * w[1]);
+            L[1] += m * (r[2] * w[0] - r[0] * w[2]);
+            L[2] += m * (r[0] * w[1] - r[1] * w[0]);
+            const double rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            I[0] += m * (rr - r[0] * r[0]);
+            I[1] -= m * r[0] * r[1];
+            I[2] -= m * r[0] * r[2];
+            I[3] += m * (rr - r[1] * r[1]);
+            I[4] -= m * r[1] * r[2];
+            I[5] += m * (rr - r[2] * r[2]);
+        }
+        /* w = I^-1 L by cofactors (0 for a degenerate, collinear sheet). */
+        const double c0 = I[3] * I[5] - I[4] * I[4], c1 = I[2] * I[4] - I[1] * I[5], c2 = I[1] * I[4] - I[2] * I[3];
+        const double det = I[0] * c0 + I[1] * c1 + I[2] * c2;
+        const double trace = I[0] + I[3] + I[5];
+        if (det > 1e-12 * trace * trace * trace) {
+            const double inv[6] = {c0 / det, c1 / det, c2 / det, (I[0] * I[5] - I[2] * I[2]) / det,
+                                   (I[1] * I[2] - I[0] * I[4]) / det, (I[0] * I[3] - I[1] * I[1]) / det};
+            spin[0] = inv[0] * L[0] + inv[1] * L[1] + inv[2] * L[2];
+            spin[1] = inv[1] * L[0] + inv[3] * L[1] + inv[4] * L[2];
+            spin[2] = inv[2] * L[0] + inv[4] * L[1] + inv[5] * L[2];
+        }
+    } else {
+        for (int a = 0; a < 3; ++a) vcm[a] = (double)frame[a];
+    }
+    /* The kinetic energy of the part that is scaled. */
+    double deforming = 0;
+    for (int32_t i = 0; i < s->count; ++i) {
+        if (lv->free[i] == 0) continue;
+        const double r[3] = {(double)x[0][i] - centre[0], (double)x[1][i] - centre[1], (double)x[2][i] - centre[2]};
+        const double rigid[3] = {vcm[0] + spin[1] * r[2] - spin[2] * r[1], vcm[1] + spin[2] * r[0] - spin[0] * r[2],
+                                 vcm[2] + spin[0] * r[1] - spin[1] * r[0]};
+        for (int a = 0; a < 3; ++a) {
+            const double d = (double)v[a][i] - rigid[a];
+            deforming += 0.5 * d * d / (double)s->inv_mass[i];
+        }
+    }
+    if (!(deforming > 0)) return;
+    double scale2 = 1 - gained / deforming;
+    if (scale2 < 0) scale2 = 0;
+    if (scale2 > PROJECTION_MAX_SCALE * PROJECTION_MAX_SCALE) scale2 = PROJECTION_MAX_SCALE * PROJECTION_MAX_SCALE;
+    const double scale = sqrt(scale2);
+#ifdef LIVELY_TRACE
+    fprintf(stderr, "project gained %.5g deforming %.5g scale %.4f held %d\n", gained, deforming, scale, (int)held);
+#endif
+    /* BDF2 reads the velocity from the positions' history too (xbar = x + (x - x_prev) / 3): the
+     * step's displacement and start velocity, which become the next step's history, are scaled in
+     * the same way, or the next step would take back what this one gave (or took). */
+    implicit_state* st = s->implicit;
+    const int bdf2 = s->implicit_scheme == DRAPE_IMPLICIT_BDF2 || s->implicit_scheme == DRAPE_IMPLICIT_BDF2_PROJECTED;
+    for (int32_t i = 0; i < s->count; ++i) {
+        if (lv->free[i] == 0) continue;
+        const double r[3] = {(double)x[0][i] - centre[0], (double)x[1][i] - centre[1], (double)x[2][i] - centre[2]};
+        const double rigid[3] = {vcm[0] + spin[1] * r[2] - spin[2] * r[1], vcm[1] + spin[2] * r[0] - spin[0] * r[2],
+                                 vcm[2] + spin[0] * r[1] - spin[1] * r[0]};
+        for (int a = 0; a < 3; ++a) {
+            v[a][i] = (drape_real)(rigid[a] + scale * ((double)v[a][i] - rigid[a]));
+            if (!bdf2) continue;
+            const double moved = (double)x[a][i] - (double)st->xn[a][i] - (double)h * rigid[a];
+            st->xn[a][i] = (drape_real)((double)x[a][i] - (double)h * rigid[a] - scale * moved);
+            st->vn[a][i] = (drape_real)(rigid[a] + scale * ((double)st->vn[a][i] - rigid[a]));
+        }
+    }
+}
+
 void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel,
                            const contact_substep* substep)
 {
@@ -1485,7 +1643,16 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
      * x_n + h v_n + h^2 M^-1 f_ext as the second start, though better on the swinging square at CG
      * to 50 %, let the walking cape lag its shoulder by 380 mm against 52. Held nodes stay where the
      * pins put them for t + h (their targets: a moving pin is already at its end of the substep). */
-    start_from(s, lv, h, st->extrapolate);
+    /* The solve's base and step: x_n, v_n and h for backward Euler; for BDF2 xbar, vbar and 2 h / 3,
+     * starting at the inertia target xbar + h' vbar. Everything that is the step's (the held nodes'
+     * frame and work above, the scale, the energy check) keeps x_n, v_n and h. */
+    const drape_real hs = st->bdf2 ? h * 2 / 3 : h;
+    for (int a = 0; a < 3; ++a) {
+        st->bx[a] = st->bdf2 ? st->xbar[a] : st->xn[a];
+        st->bv[a] = st->bdf2 ? st->vbar[a] : st->vn[a];
+    }
+    st->hs = hs;
+    start_from(s, lv, hs, st->bdf2 ? 0 : st->extrapolate);
     st->contacts.count = 0;
     if (effects & EFFECT_CONTACT) {
         /* The colliders the free nodes may reach over the substep: their motion from x_n to the start. */
@@ -1520,23 +1687,23 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         }
     const double scale = lanes_total(lane);
     drape_integrator_run_bands(world, s, parallel, gather_task, &work);
-    gradient(world, s, effects, h);
-    double potential = energy + potential_rest(world, s, effects, h);
+    gradient(world, s, effects, hs);
+    double potential = energy + potential_rest(world, s, effects, hs);
     int32_t newton = 0, cg_total = 0, converged = 0, stress_current = 1;
     double end_energy = energy; /* E at x while stress_current */
     double cg_relative = 0, decrement = 0, reference = 0;
     while (newton < s->newton_iterations && potential < 1e300) {
-        build_system(world, s, effects, h, curvature);
+        build_system(world, s, effects, hs, curvature);
         if (contacts_in_solve(s)) {
             /* Friction's lagged normal forces and velocities changed with the system: P and its gradient
              * too (end_energy is E at the iterate: the start's, or the accepted trial's). */
-            potential = end_energy + potential_rest(world, s, effects, h);
-            gradient(world, s, effects, h);
+            potential = end_energy + potential_rest(world, s, effects, hs);
+            gradient(world, s, effects, hs);
         }
-        const drape_real h2 = h * h;
+        const drape_real h2 = hs * hs;
         for (int a = 0; a < 3; ++a)
             for (int32_t i = 0; i < s->count; ++i) lv->b[a][i] = -h2 * st->grad[a][i];
-        cg_total += solve(s, curvature, h, &cg_relative);
+        cg_total += solve(s, curvature, hs, &cg_relative);
         newton += 1;
         /* -grad . dx = grad^T H^-1 grad: the Newton decrement, squared (an energy). */
         const double slope = dot_free(lv, st->grad, dx);
@@ -1565,7 +1732,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             trial_energy = stress_pass(&work, parallel, pass_flags);
             end_energy = trial_energy;
             stress_current = 1;
-            trial_rest = potential_rest(world, s, effects, h);
+            trial_rest = potential_rest(world, s, effects, hs);
             const double trial = trial_energy + trial_rest;
             /* Armijo, with room for the rounding of E's sum. */
             const double slack = 16 * (double)REAL_EPSILON * fabs(trial_energy);
@@ -1590,13 +1757,13 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         if (newton == s->newton_iterations && !s->pins_moving) break;
         drape_integrator_run_bands(world, s, parallel, gather_task, &work);
         if (newton == s->newton_iterations) break;
-        gradient(world, s, effects, h);
+        gradient(world, s, effects, hs);
         potential = trial_energy + trial_rest;
     }
-    /* The accepted iterate is r(t + h); v = (r(t + h) - r(t)) / h. */
-    const drape_real inv_h = 1 / h;
+    /* The accepted iterate is r(t + h); v = (r(t + h) - r(t)) / h (BDF2: (r(t + h) - xbar) / h'). */
+    const drape_real inv_h = 1 / h, inv_hs = 1 / hs;
     for (int a = 0; a < 3; ++a)
-        for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - st->xn[a][i]) * inv_h;
+        for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (x[a][i] - st->bx[a][i]) * inv_hs;
     int projected = 0;
     if (tethers_in_solve(s, effects)) {
         /* What the solve left past a limit goes back now, so that the energy check below sees
@@ -1619,26 +1786,42 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             projected = 1;
         }
     }
-    if (!converged || projected) {
+    /* Energy-momentum projection (DRAPE_IMPLICIT_PROJECTED, _BDF2_PROJECTED; Dinev et al. 2018) and
+     * the check of a step that may gain energy (any unconverged step, a BDF2 step, one whose
+     * tethers' projection moved a node). */
+    const int project = s->implicit_scheme == DRAPE_IMPLICIT_PROJECTED || s->implicit_scheme == DRAPE_IMPLICIT_BDF2_PROJECTED;
+    if (!converged || projected || project || st->bdf2) {
         /* A converged backward Euler step of a conservative system cannot gain energy: at the
          * minimum, M (v - v_n) / h = -grad E + f_ext - drag, and the balance loses |v - v_n|_M^2 / 2
          * and more. A step that stopped short of the minimum has no such bound (loose CG solves
          * at one Newton step gained 3 to 10 times the gravity swing in 2 s on the hanging square),
-         * so its end is held to its start (and so is a step whose tethers' projection, outside the
-         * minimisation, moved a node): whatever K + E + T - f_ext . x gained beyond the wind's
-         * work, in the held nodes' frame (above), the free nodes' velocities in that frame give
-         * back, scaled as one. */
+         * nor has BDF2 (not energy-diminishing), so such an end is held to its start (and so is a
+         * step whose tethers' projection, outside the minimisation, moved a node): whatever
+         * K + E + T - f_ext . x gained beyond the wind's work, in the held nodes' frame (above),
+         * the free nodes' velocities in that frame give back, scaled as one. With the projection
+         * the target is the start less what damping and drag dissipated over the step, and a step
+         * that ended below it gets the difference back the same way (see project_velocities). */
         if (!stress_current) end_energy = stress_pass(&work, parallel, pass_flags);
         double kinetic = 0;
-        const double gained = step_energy(s, lv, effects, h, end_energy, v, frame, h, &kinetic) - start_energy -
-                              wind_work(world, s, lv, effects, h, frame);
+        double gained = step_energy(s, lv, effects, h, end_energy, v, frame, h, &kinetic) - start_energy -
+                        wind_work(world, s, lv, effects, h, frame);
+        if (project) gained += dissipated(world, s, lv, effects, h, v, frame);
         if (gained > 0 && kinetic > 0) {
-            const drape_real keep = gained < kinetic ? (drape_real)sqrt(1 - gained / kinetic) : 0;
-            for (int a = 0; a < 3; ++a)
-                for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (frame[a] + keep * (v[a][i] - frame[a]));
+            if (s->implicit_scheme != DRAPE_IMPLICIT_BACKWARD_EULER) project_velocities(s, lv, v, frame, gained, h);
+            else {
+                const drape_real keep = gained < kinetic ? (drape_real)sqrt(1 - gained / kinetic) : 0;
+                for (int a = 0; a < 3; ++a)
+                    for (int32_t i = 0; i < s->count; ++i) v[a][i] = lv->free[i] * (frame[a] + keep * (v[a][i] - frame[a]));
+            }
             s->energy_limited_steps += 1;
+        } else if (project && gained < 0 && !contacts_in_solve(s)) {
+            /* Give back what the step lost. Not with contact in the solve: its friction's work is
+             * not counted (left to the dissipation it is). */
+            project_velocities(s, lv, v, frame, gained, h);
         }
     }
+    st->history = 1;
+    st->history_h = h;
     st->extrapolate = converged;
     s->newton_last_iterations = newton;
     s->newton_last_residual = (drape_real)(reference > 0 ? decrement / reference : 0);

@@ -51,6 +51,12 @@ typedef struct implicit_state {
     drape_real *fext[3]; ///< gravity, point forces and the custom effect's forces, fixed over the step
     drape_real *grad[3]; ///< gradient of the incremental potential at the iterate
     drape_real *ap[3];   ///< CG: the system times the search direction
+    drape_real *xbar[3], *vbar[3]; ///< BDF2: (4 x_n - x_n-1) / 3 and (4 v_n - v_n-1) / 3
+    drape_real *bx[3], *bv[3]; ///< the base of the substep's solve: xn, vn (backward Euler) or xbar, vbar (BDF2)
+    drape_real hs;             ///< the solve's step: h (backward Euler) or 2 h / 3 (BDF2)
+    int32_t bdf2;              ///< 1 while the substep runs BDF2 (the scheme asks for it and the history is valid)
+    int32_t history;           ///< 1 when xn, vn hold the previous substep's start, of length history_h
+    drape_real history_h;
     double internal_start; ///< the internal energy at the start of the substep
     int32_t extrapolate;   ///< 1 after a converged substep: the next starts at constant acceleration
     contact_set contacts;  ///< the colliders the substep's solve holds as a potential (docs/implicit.md, "Contact")

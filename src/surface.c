@@ -4,6 +4,7 @@
 #include "surface.h"
 
 #include "constraints.h"
+#include "implicit.h"
 #include "local_frame.h"
 #include "model.h"
 #include "stability.h"
@@ -136,6 +137,8 @@ static drape_message surface_def_problem(const drape_surface_def* def)
         return DRAPE_MESSAGE_TETHERS_NEWTON;
     if (def->self_collision != 0 && def->self_collision != 1) return DRAPE_MESSAGE_SELF_COLLISION;
     if (def->geometry != DRAPE_GEOMETRY_PAPER && def->geometry != DRAPE_GEOMETRY_CENTRED) return DRAPE_MESSAGE_SURFACE_GEOMETRY;
+    if (def->implicit_scheme < DRAPE_IMPLICIT_BACKWARD_EULER || def->implicit_scheme > DRAPE_IMPLICIT_BDF2_PROJECTED)
+        return DRAPE_MESSAGE_IMPLICIT_SCHEME;
     if (!real_is_finite(def->strain_limit) || def->strain_limit < 0 || (def->strain_retry != 0 && def->strain_retry != 1))
         return DRAPE_MESSAGE_STRAIN_LIMIT;
     if (!real_is_finite(def->max_speed) || def->max_speed < 0) return DRAPE_MESSAGE_MAX_SPEED;
@@ -326,6 +329,7 @@ static drape_result write_vectors(drape_world* world, drape_surface_id id, const
         z[i] = (drape_real)((double)xyz[3 * i + 2] - offset[2]);
     }
     s->verlet_started = 0; /* Verlet restarts from the new state */
+    if (s->implicit) s->implicit->history = 0; /* and BDF2 (its first step backward Euler) */
     surface_wake_up(s);
     return DRAPE_OK;
 }
@@ -486,6 +490,7 @@ drape_result drape_surface_teleport(drape_world* world, drape_surface_id surface
         else s->vx[i] = s->vy[i] = s->vz[i] = 0;
     }
     if (!keep_velocity) s->verlet_started = 0;
+    if (s->implicit) s->implicit->history = 0; /* BDF2's previous state was not moved */
     surface_wake_up(s);
     static const drape_real none[3] = {0, 0, 0};
     drape_constraints_move_targets(&world->constraints, &s->pins, rotation, none);

@@ -113,6 +113,7 @@ typedef struct surface {
     drape_real solver_last_residual;    ///< of the last substep
     drape_real newton_tolerance;        ///< implicit: relative gradient norm at which Newton stops
     int32_t newton_iterations;          ///< implicit: Newton steps at most per substep
+    int32_t implicit_scheme;            ///< implicit: DRAPE_IMPLICIT_* (time scheme, energy projection)
     int32_t newton_last_iterations;     ///< implicit: of the last substep
     drape_real newton_last_residual;    ///< implicit: of the last substep
     int32_t unconverged_steps;          ///< implicit and semi-implicit substeps that stopped short of their tolerance

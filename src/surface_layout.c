@@ -146,6 +146,7 @@ void drape_layout_init(surface* s, const drape_surface_def* def)
     s->strain_limit = def->strain_limit;
     s->strain_retry = def->strain_retry;
     s->newton_iterations = def->newton_iterations;
+    s->implicit_scheme = def->implicit_scheme;
     s->effect = def->effect;
     s->effect_user = def->effect_user;
     s->last_substeps = def->substeps > 0 ? def->substeps : 1;

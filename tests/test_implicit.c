@@ -251,6 +251,136 @@ static void a_budget_step_keeps_up_with_moving_pins(void** state)
     assert_true(rms < 0.1);
 }
 
+
+/* [lively] The energy-momentum projection (DRAPE_IMPLICIT_PROJECTED, _BDF2_PROJECTED) never lets
+ * the undamped hanging sheet's energy rise above its start (checked every step, 4 s), converged or
+ * at one Newton step with CG to 10 %, and keeps what backward Euler loses: after 2 s it is within
+ * 0.05 of the gravity swing of its start, where backward Euler alone has lost more than 0.3 (the
+ * check fails if the projection only limits). BDF2 alone keeps its energy under the start too. */
+static void projection_keeps_the_swing_and_never_raises_it(void** state)
+{
+    (void)state;
+    static const struct { int32_t scheme, newton; double cg, lost_at_most; } cases[] = {
+        {DRAPE_IMPLICIT_PROJECTED, 10, 0.05, 0.05}, {DRAPE_IMPLICIT_PROJECTED, 2, 0.1, 0.05},
+        {DRAPE_IMPLICIT_BDF2_PROJECTED, 10, 0.05, 0.05}, {DRAPE_IMPLICIT_BDF2, 10, 0.05, 0.45},
+        {DRAPE_IMPLICIT_BACKWARD_EULER, 10, 0.05, 1}};
+    double lost_euler = 0;
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_surface_def def = hanging_def(24, 1000);
+        def.implicit_scheme = cases[c].scheme;
+        def.newton_iterations = cases[c].newton;
+        def.solver_tolerance = (drape_real)cases[c].cg;
+        drape_surface_id id;
+        assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+        pin_corners(tw.world, id, 24);
+        const double swing = 0.2 * 1.5 * 1.5 * 9.8 * 0.75;
+        drape_energy e;
+        assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
+        const double start = e.kinetic + e.internal + e.gravity;
+        double at_2s = 0;
+        for (int step = 0; step < 240; ++step) {
+            assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+            assert_int_equal(drape_surface_get_energy(tw.world, id, &e), DRAPE_OK);
+            const double total = e.kinetic + e.internal + e.gravity;
+            if (!(total <= start + 1e-3 * swing)) printf("  case %d step %d: %.4g swings above the start\n", (int)c, step, (total - start) / swing);
+            assert_true(total <= start + 1e-3 * swing);
+            if (step == 119) at_2s = total;
+        }
+        const double lost = (start - at_2s) / swing;
+        print_message("scheme %d, %d Newton steps, CG %.2f: lost %.3f of the swing in 2 s\n", cases[c].scheme, cases[c].newton,
+                      cases[c].cg, lost);
+        assert_true(lost <= cases[c].lost_at_most);
+        if (cases[c].scheme == DRAPE_IMPLICIT_BACKWARD_EULER) lost_euler = lost;
+        test_world_free(&tw);
+    }
+    assert_true(lost_euler > 0.3);
+}
+
+/* Free nodes' linear and angular momentum and kinetic energy. */
+static void momentum_of(drape_world* world, drape_surface_id id, size_t nodes, double p[3], double L[3], double* kinetic)
+{
+    drape_real* r = (drape_real*)malloc(sizeof(drape_real) * 3 * nodes);
+    drape_real* v = (drape_real*)malloc(sizeof(drape_real) * 3 * nodes);
+    assert_non_null(r);
+    assert_non_null(v);
+    assert_int_equal(drape_surface_get_positions(world, id, r, 3 * nodes), DRAPE_OK);
+    assert_int_equal(drape_surface_get_velocities(world, id, v, 3 * nodes), DRAPE_OK);
+    for (int a = 0; a < 3; ++a) p[a] = L[a] = 0;
+    *kinetic = 0;
+    /* Uniform masses but for the border's (half and quarter areas): the grid's lumped masses. */
+    const int32_t side = (int32_t)(sqrt((double)nodes) + 0.5);
+    for (size_t i = 0; i < nodes; ++i) {
+        const int32_t k = (int32_t)i % side, l = (int32_t)i / side;
+        const double m = (k == 0 || k == side - 1 ? 0.5 : 1) * (l == 0 || l == side - 1 ? 0.5 : 1);
+        const double x[3] = {(double)r[3 * i], (double)r[3 * i + 1], (double)r[3 * i + 2]};
+        const double u[3] = {(double)v[3 * i], (double)v[3 * i + 1], (double)v[3 * i + 2]};
+        for (int a = 0; a < 3; ++a) p[a] += m * u[a];
+        L[0] += m * (x[1] * u[2] - x[2] * u[1]);
+        L[1] += m * (x[2] * u[0] - x[0] * u[2]);
+        L[2] += m * (x[0] * u[1] - x[1] * u[0]);
+        *kinetic += 0.5 * m * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    }
+    free(r);
+    free(v);
+}
+
+/* With no pins and no gravity the projection keeps the step's linear and angular momentum: a
+ * stretched, spinning, drifting free sheet, one loose Newton step (which loses energy), stepped
+ * once without and once with the projection from the same state. The solve is the same, so the
+ * two ends differ only by the projection: more kinetic energy with it, the same momenta. */
+static void projection_keeps_momentum(void** state)
+{
+    (void)state;
+    const int32_t side = 16;
+    const size_t nodes = (size_t)side * (size_t)side;
+    double p[2][3], L[2][3], kinetic[2];
+    for (int projected = 0; projected < 2; ++projected) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        const drape_real none[3] = {0, 0, 0};
+        assert_int_equal(drape_world_set_gravity(tw.world, none), DRAPE_OK);
+        drape_surface_def def = hanging_def(side, 1000);
+        def.newton_iterations = 1;
+        def.solver_tolerance = (drape_real)0.5;
+        def.implicit_scheme = projected ? DRAPE_IMPLICIT_PROJECTED : DRAPE_IMPLICIT_BACKWARD_EULER;
+        drape_surface_id id;
+        assert_int_equal(drape_surface_create(tw.world, &def, &id), DRAPE_OK);
+        drape_real* r = (drape_real*)malloc(sizeof(drape_real) * 3 * nodes);
+        drape_real* v = (drape_real*)malloc(sizeof(drape_real) * 3 * nodes);
+        assert_non_null(r);
+        assert_non_null(v);
+        assert_int_equal(drape_surface_get_positions(tw.world, id, r, 3 * nodes), DRAPE_OK);
+        uint64_t seed = 7;
+        for (size_t i = 0; i < nodes; ++i) {
+            /* Stretched by 3 %, rumpled, spinning about z at 2 rad/s and drifting at (0.3, 0.1, -0.2) m/s. */
+            const double x = 1.03 * (double)r[3 * i], y = 0.01 * (test_random(&seed) - 0.5), z = 1.03 * (double)r[3 * i + 2];
+            r[3 * i] = (drape_real)x;
+            r[3 * i + 1] = (drape_real)y;
+            r[3 * i + 2] = (drape_real)z;
+            v[3 * i] = (drape_real)(0.3 - 2 * (z - 0.75));
+            v[3 * i + 1] = (drape_real)(0.1 + 0.2 * (test_random(&seed) - 0.5));
+            v[3 * i + 2] = (drape_real)(-0.2 + 2 * (x - 0.75));
+        }
+        assert_int_equal(drape_surface_set_positions(tw.world, id, r, 3 * nodes), DRAPE_OK);
+        assert_int_equal(drape_surface_set_velocities(tw.world, id, v, 3 * nodes), DRAPE_OK);
+        assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+        momentum_of(tw.world, id, nodes, p[projected], L[projected], &kinetic[projected]);
+        free(r);
+        free(v);
+        test_world_free(&tw);
+    }
+    print_message("kinetic %.6g without the projection, %.6g with it\n", kinetic[0], kinetic[1]);
+    assert_true(kinetic[1] > kinetic[0] * 1.001);
+    for (int a = 0; a < 3; ++a) {
+        assert_true(fabs(p[1][a] - p[0][a]) <= 1e-4 * (fabs(p[0][a]) + 1e-3));
+        assert_true(fabs(L[1][a] - L[0][a]) <= 1e-4 * (fabs(L[0][a]) + 1e-3));
+    }
+}
+
 static int32_t last_warning, last_error;
 static void remember_warning(int32_t severity, int32_t message, const char* text, void* user)
 {
@@ -490,6 +620,8 @@ int main(void)
         cmocka_unit_test(undamped_sheet_never_gains_energy),
         cmocka_unit_test(few_newton_steps_never_gain_energy),
         cmocka_unit_test(a_budget_step_keeps_up_with_moving_pins),
+        cmocka_unit_test(projection_keeps_the_swing_and_never_raises_it),
+        cmocka_unit_test(projection_keeps_momentum),
         cmocka_unit_test(unconverged_steps_are_counted_and_logged),
         cmocka_unit_test(semi_implicit_reports_unconverged_substeps),
         cmocka_unit_test(implicit_surfaces_fit_the_memory_bound),

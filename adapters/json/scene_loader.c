@@ -1305,15 +1305,17 @@ static drape_scene_result read_simulation(loader* L, int32_t index) {
     static const char* const names[] = {"integrator", "time_step", "iterations", "frame_every", "substeps",
                                         "boundary",   "pins",      "forces",     "solver_tolerance",
                                         "solver_iterations", "newton_tolerance", "newton_iterations", "tethers",
-                                        "self_collision", "preset", "strain_limit", "strain_retry", "geometry"};
+                                        "self_collision", "preset", "strain_limit", "strain_retry", "geometry",
+                                        "implicit_scheme"};
     static const char* const boundaries[] = {"inward", "zeroed"};
     static const char* const presets[] = {"paper", "game"};
     static const char* const geometries[] = {"paper", "centred"};
+    static const char* const schemes[] = {"backward_euler", "bdf2", "projected", "bdf2_projected"};
     drape_surface_def* def = &L->scene->surface_def;
-    int32_t v[18];
+    int32_t v[19];
     int32_t boundary = 0, preset = 0, geometry_choice = 0;
     drape_scene_result boundary_ok = DRAPE_SCENE_OK;
-    drape_scene_result status = scan_object(L, index, names, 18, v);
+    drape_scene_result status = scan_object(L, index, names, 19, v);
     if (status != DRAPE_SCENE_OK) {
         return status;
     }
@@ -1350,6 +1352,10 @@ static drape_scene_result read_simulation(loader* L, int32_t index) {
         WITH_KEY(L, status, "geometry", v[17], read_choice(L, v[17], geometries, 2, "\"paper\" or \"centred\"", &geometry_choice));
         def->geometry = geometry_choice == 0 ? DRAPE_GEOMETRY_PAPER : DRAPE_GEOMETRY_CENTRED;
     }
+    /* The choices in the order of the DRAPE_IMPLICIT_* values (0 to 3). */
+    WITH_KEY(L, status, "implicit_scheme", v[18],
+             read_choice(L, v[18], schemes, 4, "\"backward_euler\", \"bdf2\", \"projected\" or \"bdf2_projected\"",
+                         &def->implicit_scheme));
     /* Tethers hold free nodes to pins: with none in the file they would hold nothing. */
     if (status == DRAPE_SCENE_OK && v[12] >= 0 && def->tethers && L->records[ITEM_PIN] == 0) {
         status = fail_key(L, "tethers", v[12], "tethers need at least one pin in simulation.pins (they hold free nodes within reach of pinned ones)");

@@ -212,6 +212,7 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_SELF_COLLISION, 120, "self_collision must be 0 or 1") \
     X(DRAPE_MESSAGE_SELF_COLLISION_OVERLOADED, 121, "a step's self-collision ran out of its work budget (counted in self_overloaded_steps)") \
     X(DRAPE_MESSAGE_SURFACE_GEOMETRY, 170, "geometry must be DRAPE_GEOMETRY_PAPER or DRAPE_GEOMETRY_CENTRED") \
+    X(DRAPE_MESSAGE_IMPLICIT_SCHEME, 171, "implicit_scheme must be one of the DRAPE_IMPLICIT_* values") \
     X(DRAPE_MESSAGE_WORLD_NOT_LIVE, 150, "the world is NULL, destroyed, or not a block made by drape_world_create") \
     X(DRAPE_MESSAGE_MATERIAL_TOO_STIFF, 160, "material metric past what drape_real resolves: each entry at most DRAPE_MAX_STIFFNESS_RATIO x density x DRAPE_REFERENCE_GRAVITY x the smaller spacing / epsilon") \
     X(DRAPE_MESSAGE_STEP_OUT_OF_RANGE, 161, "a step left a velocity past DRAPE_MAX_VELOCITY or a position farther than DRAPE_MAX_COORDINATE from the origin, even at max_substeps; its last good state is kept")
@@ -296,6 +297,15 @@ typedef void drape_finish_task_fn(void* token, void* user);
 /// Backward Euler of the whole model by Newton with a line search and multigrid-preconditioned CG;
 /// stable at a frame step with stiff material (docs/implicit.md). (Added in 0.3.)
 #define DRAPE_INTEGRATOR_IMPLICIT 3
+
+/// Time schemes of the implicit integrator (drape_surface_def.implicit_scheme; docs/implicit.md,
+/// "Time schemes"). (Added in 0.6.)
+#define DRAPE_IMPLICIT_BACKWARD_EULER 0 ///< backward Euler (default): first order, damps a swing at a frame step
+#define DRAPE_IMPLICIT_BDF2 1           ///< BDF2 (second order) in the same Newton solve; its first step, and any after
+                                        ///< a change of step or of the state from outside, is backward Euler
+#define DRAPE_IMPLICIT_PROJECTED 2      ///< backward Euler, then an energy-momentum projection of the velocities that gives
+                                        ///< back what the step lost (less damping), never above its start
+#define DRAPE_IMPLICIT_BDF2_PROJECTED 3 ///< BDF2, then the same projection
 
 /// Phases of a custom effect's callback within each substep.
 #define DRAPE_EFFECT_PHASE_FORCES 0    ///< after the built-in forces: add to fx, fy, fz
@@ -396,6 +406,9 @@ typedef struct drape_surface_def {
     /* 0.5 */
     int32_t geometry;        ///< DRAPE_GEOMETRY_PAPER (default) or DRAPE_GEOMETRY_CENTRED: how a1, a2, the metric and the
                              ///< curvature are estimated on the grid (docs/model.md, "Centred geometry"). (0.5)
+    /* 0.6 */
+    int32_t implicit_scheme; ///< implicit only: DRAPE_IMPLICIT_BACKWARD_EULER (default), _BDF2, _PROJECTED or
+                             ///< _BDF2_PROJECTED (docs/implicit.md, "Time schemes"). (0.6)
 } drape_surface_def;
 
 /// A pin: holds one node at its rest position (or at target) during iterations [from, until).

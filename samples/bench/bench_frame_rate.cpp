@@ -3,9 +3,11 @@
  *
  *   bench_frame_rate [--quick] [--runs N] [--seconds S] [--svg FILE] [--only TEXT] [--configs TEXT]
  *                    [--newton-tolerance T] [--solver-tolerance T] [--newton-iterations N] [--solver-iterations N]
+ *                    [--scheme S]
  *
  * (--only runs the scenes whose name contains TEXT, --configs the drape rows whose name contains
- * TEXT besides the reference; the implicit settings replace those of every implicit row.)
+ * TEXT besides the reference; the implicit settings replace those of every implicit row, --scheme S
+ * their implicit_scheme, DRAPE_IMPLICIT_*: 0 backward Euler, 1 BDF2, 2 projected, 3 BDF2 projected.)
  *
  * Scenes: the hanging square (1.5 m, density 0.2, metric 1000, curvature 0.001, undamped) hung
  * from the two corners of one edge and released horizontal, so that it swings down, at 32 x 32,
@@ -69,6 +71,7 @@ struct Samples {
     std::vector<double> strains;  ///< every edge at every sample
     std::vector<double> track;    ///< x y z of the free edge's middle node at every sample
     double energy_drift = 0;
+    double drift_max = -1e300; ///< the highest energy drift of the samples (drape only)
     bool has_energy = false;
     bool failed = false;
 };
@@ -104,12 +107,14 @@ struct DrapeConfig {
     float newton_tolerance;    ///< implicit: 0 keeps the default (1e-2)
     int32_t newton_iterations; ///< implicit: 0 keeps the default (10)
     float solver_tolerance;    ///< implicit: 0 keeps the study's 0.05
+    int32_t scheme;            ///< implicit: DRAPE_IMPLICIT_* (0: backward Euler)
 };
 
 /* Implicit's settings from the command line, for every implicit row (0: the row's own). */
 struct ImplicitOverride {
     double newton_tolerance = 0, solver_tolerance = 0;
     int newton_iterations = 0, solver_iterations = 0;
+    int scheme = -1; ///< --scheme: DRAPE_IMPLICIT_* for every implicit row (-1: the row's own)
 };
 ImplicitOverride g_implicit;
 
@@ -156,6 +161,7 @@ double run_drape(const Scene& sc, const DrapeConfig& cfg, double seconds, Sample
         if (g_implicit.solver_tolerance > 0) def.solver_tolerance = (drape_real)g_implicit.solver_tolerance;
         if (g_implicit.newton_iterations > 0) def.newton_iterations = g_implicit.newton_iterations;
         if (g_implicit.solver_iterations > 0) def.solver_iterations = g_implicit.solver_iterations;
+        def.implicit_scheme = g_implicit.scheme >= 0 ? g_implicit.scheme : cfg.scheme;
     }
     def.tethers = cfg.tethers ? 1 : 0;
     drape_surface_id id;
@@ -203,6 +209,10 @@ double run_drape(const Scene& sc, const DrapeConfig& cfg, double seconds, Sample
             sample_strains(x, rest, sc.m, sc.n, out);
             const int node = tracked_node(sc);
             for (int c = 0; c < 3; ++c) out->track.push_back(x[3 * node + c]);
+            drape_energy e;
+            drape_surface_get_energy(world, id, &e);
+            const double swing = 0.2 * sc.width * sc.height * 9.8 * sc.height / 2;
+            out->drift_max = std::max(out->drift_max, ((e.kinetic + e.internal + e.gravity) - (e0.kinetic + e0.internal + e0.gravity)) / swing);
         }
     }
     drape_energy e1;
@@ -307,7 +317,7 @@ double track_error_mm(const std::vector<double>& a, const std::vector<double>& r
 
 struct Row {
     std::string scene, config;
-    double ms_per_s, mean_strain, p99_strain, drift, track_mm;
+    double ms_per_s, mean_strain, p99_strain, drift, track_mm, drift_max;
     bool has_energy, failed;
 };
 
@@ -332,6 +342,7 @@ int main(int argc, char** argv)
         else if (strcmp(argv[a], "--newton-iterations") == 0 && a + 1 < argc) g_implicit.newton_iterations = atoi(argv[++a]);
         else if (strcmp(argv[a], "--solver-iterations") == 0 && a + 1 < argc) g_implicit.solver_iterations = atoi(argv[++a]);
         else if (strcmp(argv[a], "--configs") == 0 && a + 1 < argc) only_config = argv[++a];
+        else if (strcmp(argv[a], "--scheme") == 0 && a + 1 < argc) g_implicit.scheme = atoi(argv[++a]);
         else {
             fprintf(stderr, "bench_frame_rate: unknown argument %s\n", argv[a]);
             return 2;
@@ -347,18 +358,34 @@ int main(int argc, char** argv)
                             {"cape 48x48", 48, 48, 1.0, 1.2, true}};
     /* The game budget: one Newton step a frame (two with tethers, which need them), CG to 50 %
      * (docs/frame-rate.md). */
+    /* The routes to a lively game step ([lively], docs/frame-rate.md): BDF2, the energy-momentum
+     * projection (Dinev et al. 2018) after backward Euler or BDF2, and small steps (one Newton step a
+     * substep). "n1 cg X": one Newton step a frame, CG to X. */
+    const int32_t BE = DRAPE_IMPLICIT_BACKWARD_EULER, BDF2 = DRAPE_IMPLICIT_BDF2, PROJ = DRAPE_IMPLICIT_PROJECTED,
+                  BDF2P = DRAPE_IMPLICIT_BDF2_PROJECTED;
     const DrapeConfig configs[] = {
-        {"drape euler, auto substeps (reference)", DRAPE_INTEGRATOR_EULER, DRAPE_SUBSTEPS_AUTO, false, 0, 0, 0},
-        {"drape implicit, 1 step a frame", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 0, 0},
-        {"drape implicit, game budget", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 1, 0.5f},
-        {"drape implicit, 2 substeps", DRAPE_INTEGRATOR_IMPLICIT, 2, false, 0, 0, 0},
-        {"drape implicit, tethers", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0, 0, 0},
-        {"drape implicit, tethers, newton 0.1", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0.1f, 0, 0},
-        {"drape implicit, tethers, game budget", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0, 2, 0.5f},
-        {"drape semi-implicit, 1 step a frame", DRAPE_INTEGRATOR_SEMI_IMPLICIT, 1, false, 0, 0, 0}};
+        {"drape euler, auto substeps (reference)", DRAPE_INTEGRATOR_EULER, DRAPE_SUBSTEPS_AUTO, false, 0, 0, 0, BE},
+        {"drape implicit, 1 step a frame", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 0, 0, BE},
+        {"drape implicit, game budget", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 1, 0.5f, BE},
+        {"drape implicit, 2 substeps", DRAPE_INTEGRATOR_IMPLICIT, 2, false, 0, 0, 0, BE},
+        {"drape implicit, tethers", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0, 0, 0, BE},
+        {"drape implicit, tethers, newton 0.1", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0.1f, 0, 0, BE},
+        {"drape implicit, tethers, game budget", DRAPE_INTEGRATOR_IMPLICIT, 1, true, 0, 2, 0.5f, BE},
+        {"drape semi-implicit, 1 step a frame", DRAPE_INTEGRATOR_SEMI_IMPLICIT, 1, false, 0, 0, 0, BE},
+        {"lively: BDF2, 1 step a frame", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 0, 0, BDF2},
+        {"lively: BDF2, game budget", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 1, 0.5f, BDF2},
+        {"lively: BDF2, n1 cg 0.1", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 1, 0.1f, BDF2},
+        {"lively: projected, 1 step a frame", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 0, 0, PROJ},
+        {"lively: projected, game budget", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 1, 0.5f, PROJ},
+        {"lively: projected, n1 cg 0.1", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 1, 0.1f, PROJ},
+        {"lively: BDF2 projected, n1 cg 0.1", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 1, 0.1f, BDF2P},
+        {"lively: BDF2 projected, n2 cg 0.05", DRAPE_INTEGRATOR_IMPLICIT, 1, false, 0, 2, 0.05f, BDF2P},
+        {"lively: small steps, 3 substeps n1 cg 0.5", DRAPE_INTEGRATOR_IMPLICIT, 3, false, 0, 1, 0.5f, BE},
+        {"lively: small steps projected, 3 substeps n1 cg 0.5", DRAPE_INTEGRATOR_IMPLICIT, 3, false, 0, 1, 0.5f, PROJ}};
     std::vector<Row> rows;
     printf("frame-rate study: %g simulated s at 60 Hz, CPU times median of %d runs\n", seconds, runs);
-    printf("%-16s %-42s %10s %9s %9s %9s %9s\n", "scene", "configuration", "ms/sim s", "mean %", "p99 %", "drift", "path mm");
+    printf("%-16s %-52s %10s %9s %9s %9s %9s %9s\n", "scene", "configuration", "ms/sim s", "mean %", "p99 %", "drift", "path mm",
+           "max drift");
     for (const Scene& sc : scenes) {
         if (only && !strstr(sc.name, only)) continue;
         Samples reference;
@@ -377,7 +404,7 @@ int main(int argc, char** argv)
             }
             if (cfg.integrator == DRAPE_INTEGRATOR_EULER) reference = kept;
             Row row{sc.name, cfg.name, 1000 * median(times) / seconds, 100 * mean(kept.strains), 100 * percentile(kept.strains, 0.99),
-                    kept.energy_drift, track_error_mm(kept.track, reference.track), true, kept.failed};
+                    kept.energy_drift, track_error_mm(kept.track, reference.track), kept.drift_max, true, kept.failed};
             rows.push_back(row);
         }
 #ifdef DRAPE_HAVE_BULLET
@@ -392,16 +419,18 @@ int main(int argc, char** argv)
             char name[64];
             snprintf(name, sizeof name, "Bullet btSoftBody, %d iteration%s, bending", it, it == 1 ? "" : "s");
             rows.push_back(Row{sc.name, name, 1000 * median(times) / seconds, 100 * mean(kept.strains),
-                               100 * percentile(kept.strains, 0.99), 0, track_error_mm(kept.track, reference.track), false, false});
+                               100 * percentile(kept.strains, 0.99), 0, track_error_mm(kept.track, reference.track), 0, false, false});
         }
 #endif
         for (const Row& r : rows) {
             if (r.scene != sc.name) continue;
-            char drift[32];
+            char drift[32], drift_max[32];
             if (r.has_energy) snprintf(drift, sizeof drift, "%+.3f", r.drift);
             else snprintf(drift, sizeof drift, "n/a");
-            printf("%-16s %-42s %10.1f %9.3f %9.3f %9s %9.1f%s\n", r.scene.c_str(), r.config.c_str(), r.ms_per_s, r.mean_strain,
-                   r.p99_strain, drift, r.track_mm, r.failed ? "  FAILED" : "");
+            if (r.has_energy) snprintf(drift_max, sizeof drift_max, "%+.4f", r.drift_max);
+            else snprintf(drift_max, sizeof drift_max, "n/a");
+            printf("%-16s %-52s %10.1f %9.3f %9.3f %9s %9.1f %9s%s\n", r.scene.c_str(), r.config.c_str(), r.ms_per_s, r.mean_strain,
+                   r.p99_strain, drift, r.track_mm, drift_max, r.failed ? "  FAILED" : "");
         }
         fflush(stdout);
     }
@@ -419,6 +448,9 @@ int main(int argc, char** argv)
             for (const Row& r : rows)
                 if (bullet10 > 0 && r.scene == sc.name && r.config == c[0])
                     printf("%-16s %s / Bullet (10 iterations) cost: %.2f\n", sc.name, c[1], r.ms_per_s / bullet10);
+        for (const Row& r : rows)
+            if (bullet10 > 0 && r.scene == sc.name && r.config.compare(0, 7, "lively:") == 0)
+                printf("%-16s %s / Bullet (10 iterations) cost: %.3f\n", sc.name, r.config.c_str(), r.ms_per_s / bullet10);
     }
     if (svg) {
         /* Cost (log x) against mean strain (log y), one marker per configuration and scene. */
