@@ -189,7 +189,7 @@ static void shape_bounds(const contact_shape* sh, drape_real pad, drape_real* lo
 }
 
 /* 1 if the box [lo, hi] may come within pad of the shape. */
-static int box_may_touch(const contact_shape* sh, const drape_real* lo, const drape_real* hi, drape_real pad)
+int drape_contact_box_may_touch(const contact_shape* sh, const drape_real lo[3], const drape_real hi[3], drape_real pad)
 {
     if (sh->shape == DRAPE_COLLIDER_PLANE) {
         drape_real centre[3], spread = 0;
@@ -237,9 +237,10 @@ static void entry_point(const contact_shape* sh, const drape_real* start, const 
 }
 
 /* Where on the segment start -> end the distance is smallest (it is convex along a line for a
- * convex shape), as the fraction t; returns that distance. */
+ * convex shape), as the fraction t; returns that distance. With stop_inside, the search ends at
+ * the first point found inside the shape. */
 static drape_real deepest_on_segment(const contact_shape* sh, const drape_real* start, const drape_real* end,
-                                     drape_real* t_best)
+                                     drape_real* t_best, int stop_inside)
 {
     const drape_real ratio = (drape_real)0.6180339887498949;
     drape_real lo = 0, hi = 1, p[3], n[3];
@@ -248,7 +249,7 @@ static drape_real deepest_on_segment(const contact_shape* sh, const drape_real* 
     drape_real f1 = distance_to(sh, p, n);
     for (int a = 0; a < 3; ++a) p[a] = start[a] + t2 * (end[a] - start[a]);
     drape_real f2 = distance_to(sh, p, n);
-    for (int step = 0; step < CONTACT_GOLDEN_STEPS && f1 >= 0 && f2 >= 0; ++step) {
+    for (int step = 0; step < CONTACT_GOLDEN_STEPS && (!stop_inside || (f1 >= 0 && f2 >= 0)); ++step) {
         if (f1 < f2) {
             hi = t2;
             t2 = t1;
@@ -267,6 +268,81 @@ static drape_real deepest_on_segment(const contact_shape* sh, const drape_real* 
     }
     *t_best = f1 < f2 ? t1 : t2;
     return f1 < f2 ? f1 : f2;
+}
+
+void drape_contact_start(const surface* s, int32_t i, const contact_shape* sh, drape_real h, int verlet, drape_real start[3])
+{
+    const drape_real* moved[3] = {verlet ? s->wx : s->vx, verlet ? s->wy : s->vy, verlet ? s->wz : s->vz};
+    const drape_real x[3] = {s->x[i], s->y[i], s->z[i]};
+    for (int a = 0; a < 3; ++a) start[a] = x[a] - moved[a][i] * h;
+    if (sh->turning) {
+        /* The rigid motion itself, not its velocity: a fast turn carries a point along an arc. */
+        const drape_real r[3] = {start[0] - sh->sub_centre[0], start[1] - sh->sub_centre[1], start[2] - sh->sub_centre[2]};
+        for (int a = 0; a < 3; ++a)
+            start[a] = sh->origin[a] + sh->sub_rotation[3 * a] * r[0] + sh->sub_rotation[3 * a + 1] * r[1] +
+                       sh->sub_rotation[3 * a + 2] * r[2];
+    } else if (sh->moving) {
+        drape_real u0[3];
+        velocity_at(sh, start, u0);
+        for (int a = 0; a < 3; ++a) start[a] += u0[a] * h;
+    }
+}
+
+void drape_contact_shape_at(const surface* s, const collider* c, const contact_substep* substep, contact_shape* out)
+{
+    shape_at(s, c, substep->alpha0, substep->alpha1, out);
+}
+
+drape_real drape_contact_distance(const contact_shape* sh, const drape_real x[3], drape_real normal[3])
+{
+    return distance_to(sh, x, normal);
+}
+
+/* The closest points of the segments p + s (q - p) and a + t (b - a), s and t in [0, 1] (the
+ * clamped minimisation of the squared distance; a degenerate segment is its point). */
+static void segments_closest(const drape_real* p, const drape_real* q, const drape_real* a, const drape_real* b,
+                             drape_real* s_out, drape_real* t_out)
+{
+    const drape_real d1[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
+    const drape_real d2[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    const drape_real r[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+    const drape_real aa = dot(d1, d1), ee = dot(d2, d2), f = dot(d2, r);
+    drape_real sv = 0, tv = 0;
+    if (!(aa > REAL_MIN)) {
+        tv = ee > REAL_MIN ? f / ee : 0;
+    } else {
+        const drape_real c = dot(d1, r);
+        if (!(ee > REAL_MIN)) {
+            sv = -c / aa;
+        } else {
+            const drape_real bb = dot(d1, d2), denom = aa * ee - bb * bb;
+            sv = denom > REAL_MIN * aa * ee ? (bb * f - c * ee) / denom : 0;
+            sv = sv < 0 ? 0 : (sv > 1 ? 1 : sv);
+            tv = (bb * sv + f) / ee;
+            if (tv < 0 || tv > 1) {
+                tv = tv < 0 ? (drape_real)0 : (drape_real)1;
+                sv = (bb * tv - c) / aa;
+            }
+        }
+    }
+    *s_out = sv < 0 ? 0 : (sv > 1 ? 1 : sv);
+    *t_out = tv < 0 ? 0 : (tv > 1 ? 1 : tv);
+}
+
+drape_real drape_contact_nearest_on_segment(const contact_shape* sh, const drape_real a[3], const drape_real b[3],
+                                            drape_real* t, drape_real normal[3])
+{
+    drape_real p[3];
+    if (sh->shape == DRAPE_COLLIDER_SPHERE || sh->shape == DRAPE_COLLIDER_CAPSULE) {
+        drape_real along = 0;
+        const drape_real* q = sh->shape == DRAPE_COLLIDER_CAPSULE ? sh->q : sh->p;
+        segments_closest(sh->p, q, a, b, &along, t);
+    } else {
+        /* The distance to a convex shape is convex along a line. */
+        (void)deepest_on_segment(sh, a, b, t, 0);
+    }
+    for (int c = 0; c < 3; ++c) p[c] = a[c] + *t * (b[c] - a[c]);
+    return distance_to(sh, p, normal);
 }
 
 /* The velocity filter of node i at x (its end of the substep), relative to the collider's
@@ -318,20 +394,8 @@ static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape
      * collider is longer than its distance (it may have crossed it), needs more. */
     if (!(d < thick) && (sh->shape == DRAPE_COLLIDER_PLANE || !sh->moving)) return 0;
     /* The node's start of the substep, seen from the collider at its end (swept test). */
-    const drape_real* moved[3] = {verlet ? s->wx : s->vx, verlet ? s->wy : s->vy, verlet ? s->wz : s->vz};
     drape_real start[3];
-    for (int a = 0; a < 3; ++a) start[a] = x[a] - moved[a][i] * h;
-    if (sh->turning) {
-        /* The rigid motion itself, not its velocity: a fast turn carries a point along an arc. */
-        const drape_real r[3] = {start[0] - sh->sub_centre[0], start[1] - sh->sub_centre[1], start[2] - sh->sub_centre[2]};
-        for (int a = 0; a < 3; ++a)
-            start[a] = sh->origin[a] + sh->sub_rotation[3 * a] * r[0] + sh->sub_rotation[3 * a + 1] * r[1] +
-                       sh->sub_rotation[3 * a + 2] * r[2];
-    } else if (sh->moving) {
-        drape_real u0[3];
-        velocity_at(sh, start, u0);
-        for (int a = 0; a < 3; ++a) start[a] += u0[a] * h;
-    }
+    drape_contact_start(s, i, sh, h, verlet, start);
     const drape_real path[3] = {x[0] - start[0], x[1] - start[1], x[2] - start[2]};
     const drape_real path2 = dot(path, path);
     if (!(d < thick)) {
@@ -341,7 +405,7 @@ static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape
         const drape_real d0 = distance_to(sh, start, n0);
         if (!(d0 > 0) || (d0 + d) * (d0 + d) >= path2) return 0;
         drape_real t_in;
-        if (deepest_on_segment(sh, start, x, &t_in) >= 0) return 0;
+        if (deepest_on_segment(sh, start, x, &t_in, 1) >= 0) return 0;
         drape_real e[3];
         entry_point(sh, start, x, t_in, e, n);
         /* A convex shape lies behind its tangent plane: thickness in front of it is outside. */
@@ -404,7 +468,7 @@ double drape_contact_apply(const struct drape_world* world, surface* s, int32_t 
         shape_at(s, c, substep->alpha0, substep->alpha1, &sh);
         /* Only nodes within thickness at the substep's end are touched (the swept test starts
          * from those), so the bound at the end is the whole broad phase. */
-        if (!box_may_touch(&sh, lo, hi, sh.thickness)) continue;
+        if (!drape_contact_box_may_touch(&sh, lo, hi, sh.thickness)) continue;
         for (int32_t i = first; i < last; ++i) work += contact_node(s, i, &sh, substep->h, verlet);
     }
     return work;
@@ -434,11 +498,11 @@ int drape_contact_may_touch(const surface* s, const collider* c)
             sh.q[a] = (drape_real)(c->end.origin[a] - s->origin[a]);
         }
         sh.radius = (drape_real)(sqrt(reach2) + g->radius);
-        return box_may_touch(&sh, lo, hi, sh.thickness);
+        return drape_contact_box_may_touch(&sh, lo, hi, sh.thickness);
     }
-    if (box_may_touch(&sh, lo, hi, sh.thickness)) return 1;
+    if (drape_contact_box_may_touch(&sh, lo, hi, sh.thickness)) return 1;
     shape_at(s, c, 1, 1, &sh);
-    return box_may_touch(&sh, lo, hi, sh.thickness);
+    return drape_contact_box_may_touch(&sh, lo, hi, sh.thickness);
 }
 
 void drape_contact_gather(const struct drape_world* world, const surface* s, const contact_substep* substep,
@@ -456,7 +520,7 @@ void drape_contact_gather(const struct drape_world* world, const surface* s, con
         if (c->shape < 0) continue;
         contact_shape* sh = &set->shape[set->count];
         shape_at(s, c, substep->alpha0, substep->alpha1, sh);
-        if (box_may_touch(sh, lo, hi, sh->thickness + reach)) set->count += 1;
+        if (drape_contact_box_may_touch(sh, lo, hi, sh->thickness + reach)) set->count += 1;
     }
 }
 

@@ -73,6 +73,26 @@ drape_real drape_contact_depth(const contact_set* set, const drape_real x[3], in
 /// The velocity of the collider's surface at x (its translation and spin over the step).
 void drape_contact_velocity(const contact_shape* sh, const drape_real x[3], drape_real u[3]);
 
+/// Collider c at the end of the substep, in s's local frame.
+void drape_contact_shape_at(const surface* s, const collider* c, const contact_substep* substep, contact_shape* out);
+
+/// Node i's position at the start of a substep of h, seen from the collider at the substep's end
+/// (its motion over the substep taken out), from its end position and the velocity that moved it
+/// (Verlet's half-step velocity when verlet is set).
+void drape_contact_start(const surface* s, int32_t i, const contact_shape* sh, drape_real h, int verlet, drape_real start[3]);
+
+/// Signed distance from x to the shape's surface (negative inside) and its outward normal there.
+drape_real drape_contact_distance(const contact_shape* sh, const drape_real x[3], drape_real normal[3]);
+
+/// The point of the segment a + t (b - a), t in [0, 1], nearest the shape: t, its signed distance
+/// (returned) and the outward normal there (exact for spheres and capsules, a golden-section
+/// search for boxes and planes).
+drape_real drape_contact_nearest_on_segment(const contact_shape* sh, const drape_real a[3], const drape_real b[3],
+                                            drape_real* t, drape_real normal[3]);
+
+/// 1 if the axis-aligned box [lo, hi] may come within pad of the shape.
+int drape_contact_box_may_touch(const contact_shape* sh, const drape_real lo[3], const drape_real hi[3], drape_real pad);
+
 /// 1 if collider c (over the current step) may come within thickness of the surface s.
 int drape_contact_may_touch(const surface* s, const collider* c);
 

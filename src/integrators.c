@@ -8,6 +8,7 @@
 
 #include "check.h"
 #include "contact.h"
+#include "contact_edges.h"
 #include "effects.h"
 #include "local_frame.h"
 #include "implicit.h"
@@ -303,6 +304,9 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         (effects & EFFECT_SELF_COLLISION) ? drape_self_collision_interval(world, s, h, substeps) : substeps;
     s->self_passes = 0;
     s->self_overloaded = 0;
+    /* A collider that is not a plane may pass between nodes: the edges' contact follows the nodes'
+     * (src/contact_edges.h), over the whole surface. */
+    const int edges = (effects & EFFECT_CONTACT) && drape_contact_edges_wanted(world);
     if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) {
         /* Backward Euler (src/implicit.c): the same phases, the update replaced by a Newton solve. */
         for (int32_t step = 0; step < substeps; ++step) {
@@ -328,6 +332,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
                  * every scheme (src/contact.h), takes the rest to thickness exactly. */
                 drape_integrator_run_bands(world, s, parallel, contact_task, &work);
                 for (int32_t b = 0; b < s->band_count; ++b) *custom += s->band_energy[b];
+                if (edges) *custom += drape_contact_edges_apply(world, s, &work.contact);
             }
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
             /* The solve left the held nodes at v = 0: the pins give them their path's velocity back
@@ -343,7 +348,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         drape_integrator_run_bands(world, s, parallel, check_task, &work);
         return internal;
     }
-    const int whole = (effects & EFFECT_CUSTOM) || s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT;
+    const int whole = (effects & EFFECT_CUSTOM) || s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT || edges;
     for (int32_t step = 0; step < substeps; ++step) {
         work.flags = flags | (step == 0 || (step == 1 && (effects & EFFECT_CONTACT)) ? (uint32_t)MODEL_ENERGY : 0u);
         work.path.along = (drape_real)(step + 1) / (drape_real)substeps;
@@ -385,6 +390,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         if (whole && (effects & EFFECT_CONTACT)) drape_integrator_run_bands(world, s, parallel, contact_task, &work);
         if (effects & EFFECT_CONTACT)
             for (int32_t b = 0; b < s->band_count; ++b) *custom += s->band_energy[b];
+        if (edges) *custom += drape_contact_edges_apply(world, s, &work.contact);
         if (s->integrator == DRAPE_INTEGRATOR_VERLET) s->verlet_started = 1;
         if (whole) {
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
