@@ -150,11 +150,29 @@ static void rows_bounds(const surface* s, int32_t l0, int32_t l1, drape_real h, 
     }
 }
 
-int drape_contact_edges_wanted(const struct drape_world* world)
+/* 1 if a collider of smallest size r (its radius, a box's smallest half extent) can hide inside
+ * an edge of s whose nodes keep thickness t from it: a chord of length L through the band of
+ * width t around a ball of radius r dips into the ball only when L / 2 > sqrt(2 r t + t^2). The
+ * longest edge is taken as the rest diagonal stretched by a quarter. A larger collider meets the
+ * nodes first (the nodes' contact holds it, swept test included), and its edges are not tested. */
+static int thin_for(const surface* s, drape_real r)
+{
+    const drape_real t = s->material.thickness;
+    const drape_real longest = (drape_real)1.25 * real_sqrt(s->h1 * s->h1 + s->h2 * s->h2);
+    return 4 * (2 * r * t + t * t) < longest * longest;
+}
+
+int drape_contact_edges_wanted(const struct drape_world* world, const surface* s)
 {
     const collider_store* store = &world->colliders;
-    for (uint32_t j = 0; j < store->capacity && store->count > 0; ++j)
-        if (store->slots[j].shape >= 0 && store->slots[j].shape != DRAPE_COLLIDER_PLANE) return 1;
+    for (uint32_t j = 0; j < store->capacity && store->count > 0; ++j) {
+        const collider* c = &store->slots[j];
+        if (c->shape < 0 || c->shape == DRAPE_COLLIDER_PLANE) continue;
+        drape_real r = (drape_real)c->end.radius;
+        if (c->shape == DRAPE_COLLIDER_BOX)
+            for (int a = 0; a < 3; ++a) r = a == 0 || (drape_real)c->end.half[a] < r ? (drape_real)c->end.half[a] : r;
+        if (thin_for(s, r)) return 1;
+    }
     return 0;
 }
 
@@ -170,6 +188,7 @@ double drape_contact_edges_apply(const struct drape_world* world, surface* s, co
         if (c->shape < 0 || c->shape == DRAPE_COLLIDER_PLANE) continue;
         contact_shape sh;
         drape_contact_shape_at(s, c, substep, &sh);
+        if (!thin_for(s, smallest_size(&sh))) continue;
         const drape_real size = smallest_size(&sh) > 0 ? smallest_size(&sh) : sh.thickness;
         for (int32_t l = 0; l < s->n; ++l) {
             const int32_t last = l + 1 < s->n ? l + 1 : l;

@@ -3,7 +3,9 @@
  *
  * Method: after the nodes' contact of a substep (src/contact.h), for every grid edge of the
  * triangulation (each cell's edges along k and l and its diagonal [k, l]-[k+1, l+1]) and every
- * collider that is not a plane (a half-space cannot take an edge without one of its nodes):
+ * collider thin enough to hide inside an edge whose nodes keep thickness from it (a rod, a rail, a
+ * small ball: about the grid spacing or less; a larger one meets the nodes first, and a plane
+ * cannot take an edge without one of its nodes):
  * - the edge's motion over the substep is followed in stages (its nodes' starts seen from the
  *   collider at the substep's end, src/contact.h; at most CONTACT_EDGE_STAGES, so that no node
  *   moves more than the collider's smallest size between two), and the first stage at which the
@@ -27,8 +29,9 @@
 /// Most stages of an edge's motion over one substep.
 #define CONTACT_EDGE_STAGES 8
 
-/// 1 if the world has a collider that is not a plane (the edges' contact is wanted).
-int drape_contact_edges_wanted(const struct drape_world* world);
+/// 1 if the world has a collider thin enough to hide inside one of s's edges (a sphere, a capsule
+/// or a box no larger than about the grid spacing): only then are the edges tested.
+int drape_contact_edges_wanted(const struct drape_world* world, const surface* s);
 
 /// The edges' hook: after drape_contact_apply on every node of the substep, pushes every grid edge
 /// that entered a collider back out and filters its velocity. Returns a bound of the kinetic energy

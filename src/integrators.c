@@ -304,9 +304,9 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         (effects & EFFECT_SELF_COLLISION) ? drape_self_collision_interval(world, s, h, substeps) : substeps;
     s->self_passes = 0;
     s->self_overloaded = 0;
-    /* A collider that is not a plane may pass between nodes: the edges' contact follows the nodes'
-     * (src/contact_edges.h), over the whole surface. */
-    const int edges = (effects & EFFECT_CONTACT) && drape_contact_edges_wanted(world);
+    /* A collider thinner than about the spacing may pass between nodes: the edges' contact follows
+     * the nodes' (src/contact_edges.h), over the whole surface. */
+    const int edges = (effects & EFFECT_CONTACT) && drape_contact_edges_wanted(world, s);
     if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) {
         /* Backward Euler (src/implicit.c): the same phases, the update replaced by a Newton solve. */
         for (int32_t step = 0; step < substeps; ++step) {

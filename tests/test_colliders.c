@@ -1,6 +1,7 @@
 /* Colliders: nodes stay outside every shape at every step (resting, sliding, moving colliders, a
  * sheet dropped from 2 m) with every integrator; Coulomb friction on an inclined plane; a fast
- * sphere pushes a hanging sheet without tunnelling; a moving floor carries the cloth; bad
+ * sphere pushes a hanging sheet without tunnelling; a sheet stays draped on a rod thinner than
+ * its grid's gaps at the game preset; a moving floor carries the cloth; bad
  * definitions are refused with nothing changed; a far collider changes no byte. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -408,6 +409,97 @@ typedef struct logged {
     int32_t last;
 } logged;
 
+/* The deepest any point of a grid edge (each cell's edges along k and l and its diagonal) lies
+ * inside the collider, sampled at 17 points an edge (positive inside; 0 when none is). */
+static double deepest_edge_point(const drape_collider_def* g, const drape_real* xyz, int32_t m, int32_t n)
+{
+    double deepest = 0;
+    for (int32_t l = 0; l < n; ++l)
+        for (int32_t k = 0; k < m; ++k) {
+            const int32_t i = k + m * l;
+            const int32_t others[3] = {k + 1 < m ? i + 1 : -1, l + 1 < n ? i + m : -1, k + 1 < m && l + 1 < n ? i + m + 1 : -1};
+            for (int e = 0; e < 3; ++e) {
+                if (others[e] < 0) continue;
+                for (int j = 1; j < 16; ++j) {
+                    const double f = j / 16.0;
+                    double x[3];
+                    for (int a = 0; a < 3; ++a)
+                        x[a] = (1 - f) * (double)xyz[3 * i + a] + f * (double)xyz[3 * others[e] + a];
+                    const double d = -distance(g, x);
+                    deepest = d > deepest ? d : deepest;
+                }
+            }
+        }
+    return deepest;
+}
+
+/* [contact-60]: a 1.2 m sheet of 24 x 24 nodes dropped across a rod lying diagonally to its grid,
+ * of radius 2/3 and 1/2 of the grid spacing (thinner than the gaps between nodes), with the game
+ * preset at one step a frame: no node comes inside the rod in any frame and no edge passes through
+ * it (before the edges' contact, src/contact_edges.h, the half-spacing rod went between the nodes
+ * and the sheet fell to the floor), and the sheet stays draped over it, spread out. */
+static void sheet_stays_on_a_thin_diagonal_rod(void** state)
+{
+    (void)state;
+    const int32_t side = 24;
+    const double size = 1.2, spacing = size / (side - 1), rod_y = 0.4;
+    const double radii[2] = {2.0 / 3.0 * spacing, 0.5 * spacing};
+    static drape_real xyz[3 * 24 * 24];
+    for (int r = 0; r < 2; ++r) {
+        drape_world_def wdef = drape_default_world_def();
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_collider_def rod = drape_default_collider_def();
+        rod.shape = DRAPE_COLLIDER_CAPSULE;
+        rod.a[0] = -1;
+        rod.a[2] = -1;
+        rod.b[0] = 1;
+        rod.b[2] = 1;
+        rod.a[1] = rod.b[1] = (drape_real)rod_y;
+        rod.radius = (drape_real)radii[r];
+        drape_collider_def floor = drape_default_collider_def();
+        floor.shape = DRAPE_COLLIDER_PLANE;
+        drape_collider_id rod_id, floor_id;
+        assert_int_equal(drape_collider_create(tw.world, &rod, &rod_id), DRAPE_OK);
+        assert_int_equal(drape_collider_create(tw.world, &floor, &floor_id), DRAPE_OK);
+        drape_surface_def sdef = horizontal_sheet(side, rod_y + 0.5, DRAPE_INTEGRATOR_IMPLICIT);
+        assert_int_equal(drape_surface_def_use_game_preset(&sdef), DRAPE_OK);
+        sdef.size[0] = sdef.size[1] = (drape_real)size;
+        sdef.origin[0] = sdef.origin[2] = (drape_real)(-size / 2);
+        sdef.material.thickness = 0.002f;
+        sdef.material.metric[0] = sdef.material.metric[2] = 2000;
+        sdef.material.metric[1] = 1000;
+        drape_surface_id surface;
+        assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+        double nearest_node = 1e300, deepest_edge = 0;
+        const int frames = test_sanitized() ? 60 : 120;
+        for (int frame = 0; frame < frames; ++frame) {
+            assert_int_equal(drape_world_step(tw.world, (drape_real)(1.0 / 60)), DRAPE_OK);
+            const double d = nearest(tw.world, surface, rod_id, side * side, xyz);
+            nearest_node = d < nearest_node ? d : nearest_node;
+            const double e = deepest_edge_point(&rod, xyz, side, side);
+            deepest_edge = e > deepest_edge ? e : deepest_edge;
+        }
+        const int32_t middle = side / 2 + side * (side / 2);
+        double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+        for (int32_t i = 0; i < side * side; ++i)
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = (double)xyz[3 * i + a] < lo[a] ? (double)xyz[3 * i + a] : lo[a];
+                hi[a] = (double)xyz[3 * i + a] > hi[a] ? (double)xyz[3 * i + a] : hi[a];
+            }
+        printf("  rod of radius %.3f m (%.2f spacings): nearest node %.4f m, deepest edge point %.4f m inside, "
+               "middle node at y = %.3f, spread %.2f x %.2f m\n",
+               radii[r], radii[r] / spacing, nearest_node, deepest_edge, (double)xyz[3 * middle + 1], hi[0] - lo[0],
+               hi[2] - lo[2]);
+        assert_true(nearest_node >= 0);
+        assert_true(deepest_edge < 0.25 * radii[r]);
+        /* Draped: the middle of the sheet on the rod, not on the floor, and not a ball. */
+        assert_true((double)xyz[3 * middle + 1] > rod_y);
+        assert_true(hi[0] - lo[0] > 0.5 * size && hi[2] - lo[2] > 0.5 * size);
+        test_world_free(&tw);
+    }
+}
+
 static void log_message(int32_t severity, int32_t message, const char* text, void* user)
 {
     (void)severity;
@@ -726,6 +818,7 @@ int main(void)
         cmocka_unit_test(dropped_sheet_stays_outside_every_shape),
         cmocka_unit_test(inclined_plane_obeys_coulomb),
         cmocka_unit_test(fast_sphere_pushes_hanging_sheet),
+        cmocka_unit_test(sheet_stays_on_a_thin_diagonal_rod),
         cmocka_unit_test(moving_floor_carries_sheet),
         cmocka_unit_test(moving_shapes_keep_nodes_outside),
         cmocka_unit_test(moving_collider_wakes_sleeper),
