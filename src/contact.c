@@ -293,6 +293,36 @@ void drape_contact_shape_at(const surface* s, const collider* c, const contact_s
     shape_at(s, c, substep->alpha0, substep->alpha1, out);
 }
 
+drape_real drape_contact_release_target(drape_real thickness, drape_real start_distance, drape_real h)
+{
+    const drape_real reached = start_distance + (drape_real)CONTACT_RELEASE_SPEED * h;
+    return reached < thickness ? reached : thickness;
+}
+
+void drape_contact_calm(surface* s, double start_kinetic)
+{
+    double mass = 0, kinetic = 0;
+    for (int32_t i = 0; i < s->count; ++i) {
+        const double m = 1 / (double)s->inv_mass[i];
+        mass += m;
+        kinetic += 0.5 * m * (double)(s->vx[i] * s->vx[i] + s->vy[i] * s->vy[i] + s->vz[i] * s->vz[i]);
+    }
+    const double cap = start_kinetic + 0.5 * mass * CONTACT_RELEASE_SPEED * CONTACT_RELEASE_SPEED;
+    if (!(kinetic > cap)) return;
+    const drape_real scale = (drape_real)sqrt(cap / kinetic);
+    const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET && s->verlet_started;
+    for (int32_t i = 0; i < s->count; ++i) {
+        s->vx[i] *= scale;
+        s->vy[i] *= scale;
+        s->vz[i] *= scale;
+        if (verlet) {
+            s->wx[i] *= scale;
+            s->wy[i] *= scale;
+            s->wz[i] *= scale;
+        }
+    }
+}
+
 drape_real drape_contact_distance(const contact_shape* sh, const drape_real x[3], drape_real normal[3])
 {
     return distance_to(sh, x, normal);
@@ -351,7 +381,7 @@ drape_real drape_contact_nearest_on_segment(const contact_shape* sh, const drape
  * unit mass that a solve already applied; the substep's tangential displacement follows the
  * change, and x is stored as the node's position. */
 static void coulomb_filter(surface* s, int32_t i, drape_real x[3], const contact_shape* sh, const drape_real n[3],
-                           drape_real pressed, drape_real h, drape_real u[3])
+                           drape_real pressed, drape_real h, int settle, drape_real u[3])
 {
     const drape_real v[3] = {s->vx[i], s->vy[i], s->vz[i]};
     drape_contact_velocity(sh, x, u);
@@ -365,7 +395,7 @@ static void coulomb_filter(surface* s, int32_t i, drape_real x[3], const contact
     const drape_real keep = vt <= limit ? 0 : 1 - limit / vt;
     drape_real dv[3];
     for (int a = 0; a < 3; ++a) {
-        const drape_real after = u[a] + keep * tangent[a] + (vn > 0 ? vn : 0) * n[a];
+        const drape_real after = u[a] + keep * tangent[a] + (vn > 0 && !settle ? vn : 0) * n[a];
         dv[a] = after - v[a];
     }
     /* This substep's tangential displacement follows the filtered velocity. */
@@ -398,6 +428,7 @@ static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape
     drape_contact_start(s, i, sh, h, verlet, start);
     const drape_real path[3] = {x[0] - start[0], x[1] - start[1], x[2] - start[2]};
     const drape_real path2 = dot(path, path);
+    drape_real inside = thick; /* below thickness: the node began the substep inside, and goes out to this */
     if (!(d < thick)) {
         /* Distance is 1-Lipschitz: the segment stays outside unless d0 + d < its length. */
         if (d * d >= path2) return 0;
@@ -415,20 +446,25 @@ static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape
         d = thick;
     } else if (d < 0) {
         drape_real n0[3];
-        if (distance_to(sh, start, n0) > 0) {
+        const drape_real d0 = distance_to(sh, start, n0);
+        if (d0 > 0) {
             drape_real e[3], ne[3];
             entry_point(sh, start, x, 1, e, ne);
             const drape_real depth = thick - ((x[0] - e[0]) * ne[0] + (x[1] - e[1]) * ne[1] + (x[2] - e[2]) * ne[2]);
             if (depth > 0)
                 for (int a = 0; a < 3; ++a) x[a] += depth * ne[a];
             d = distance_to(sh, x, n);
+        } else {
+            inside = drape_contact_release_target(thick, d0, h);
         }
     }
     const drape_real v[3] = {s->vx[i], s->vy[i], s->vz[i]};
-    if (d < thick)
-        for (int a = 0; a < 3; ++a) x[a] += (thick - d) * n[a];
+    const drape_real target = inside < thick ? inside : thick;
+    if (d < target)
+        for (int a = 0; a < 3; ++a) x[a] += (target - d) * n[a];
+    if (inside < thick) s->band_inside[i / (SURFACE_BAND_ROWS * s->m)] += 1;
     drape_real u[3];
-    coulomb_filter(s, i, x, sh, n, 0, h, u);
+    coulomb_filter(s, i, x, sh, n, 0, h, inside < thick, u);
     if (!sh->moving) return 0;
     /* |v_after - u| <= |v_before - u|, so |v_after| <= |v_before| + 2 |u|, and the kinetic energy
      * grows by at most 2 m |u| (|v_before| + |u|). */
@@ -524,13 +560,17 @@ void drape_contact_gather(const struct drape_world* world, const surface* s, con
     }
 }
 
-drape_real drape_contact_depth(const contact_set* set, const drape_real x[3], int32_t* index, drape_real normal[3])
+drape_real drape_contact_depth(const contact_set* set, const drape_real x[3], const drape_real* start, drape_real h,
+                               int32_t* index, drape_real normal[3])
 {
     drape_real deepest = 0;
     *index = -1;
     for (int32_t j = 0; j < set->count; ++j) {
-        drape_real n[3];
-        const drape_real depth = set->shape[j].thickness - distance_to(&set->shape[j], x, n);
+        drape_real n[3], n0[3];
+        const drape_real d = distance_to(&set->shape[j], x, n), thick = set->shape[j].thickness;
+        if (!(d < thick)) continue;
+        const drape_real d0 = start ? distance_to(&set->shape[j], start, n0) : thick;
+        const drape_real depth = (d0 < 0 ? drape_contact_release_target(thick, d0, h) : thick) - d;
         if (depth > deepest) {
             deepest = depth;
             *index = j;

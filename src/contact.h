@@ -35,6 +35,16 @@ typedef struct contact_shape {
     drape_real thickness, friction;
 } contact_shape;
 
+/// The speed (m/s) at which a node that began a substep inside a collider is taken out of it, with
+/// no velocity given: a cloth placed through a collider comes out over the first frames, neither
+/// thrown out in one (its neighbours torn, the step refused as unstable) nor left inside. Such
+/// substeps are counted (drape_surface_info.inside_steps) and said once a surface.
+#define CONTACT_RELEASE_SPEED 1.0
+
+/// Seconds after the last step that took nodes out of a collider during which the surface is
+/// calmed (drape_contact_calm): the strain that taking them out stored is not thrown into motion.
+#define CONTACT_RELEASE_CALM_TIME 0.25
+
 /// Most colliders an implicit solve holds as a potential at once (the rest: the projection alone).
 #define CONTACT_SET_CAPACITY 8
 
@@ -67,8 +77,15 @@ void drape_contact_gather(const struct drape_world* world, const surface* s, con
 
 /// How far the point x lies inside thickness of the set's deepest collider (thickness - distance,
 /// > 0 within), that collider's index in the set and its outward normal there; 0 (and index -1)
-/// when x keeps thickness from them all.
-drape_real drape_contact_depth(const contact_set* set, const drape_real x[3], int32_t* index, drape_real normal[3]);
+/// when x keeps thickness from them all. With start (the point at the substep's start) inside a
+/// collider, that collider's thickness is drape_contact_release_target's instead.
+drape_real drape_contact_depth(const contact_set* set, const drape_real x[3], const drape_real* start, drape_real h,
+                               int32_t* index, drape_real normal[3]);
+
+/// The distance from a collider that a node which began a substep of h at start_distance < 0
+/// (inside it) is taken to: thickness, or less while it has farther to go than
+/// CONTACT_RELEASE_SPEED h.
+drape_real drape_contact_release_target(drape_real thickness, drape_real start_distance, drape_real h);
 
 /// The velocity of the collider's surface at x (its translation and spin over the step).
 void drape_contact_velocity(const contact_shape* sh, const drape_real x[3], drape_real u[3]);
@@ -80,6 +97,10 @@ void drape_contact_shape_at(const surface* s, const collider* c, const contact_s
 /// (its motion over the substep taken out), from its end position and the velocity that moved it
 /// (Verlet's half-step velocity when verlet is set).
 void drape_contact_start(const surface* s, int32_t i, const contact_shape* sh, drape_real h, int verlet, drape_real start[3]);
+
+/// Scales s's velocities down, if need be, to a kinetic energy of at most start_kinetic plus that
+/// of the whole surface at CONTACT_RELEASE_SPEED.
+void drape_contact_calm(surface* s, double start_kinetic);
 
 /// Signed distance from x to the shape's surface (negative inside) and its outward normal there.
 drape_real drape_contact_distance(const contact_shape* sh, const drape_real x[3], drape_real normal[3]);

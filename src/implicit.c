@@ -1002,9 +1002,10 @@ static drape_real contact_stiffness(const surface* s, int32_t i, drape_real h)
 static double contact_energy(const surface* s, int32_t i, drape_real h, drape_real push[3])
 {
     const drape_real x[3] = {s->x[i], s->y[i], s->z[i]};
+    const drape_real start[3] = {s->implicit->xn[0][i], s->implicit->xn[1][i], s->implicit->xn[2][i]};
     drape_real n[3];
     int32_t which;
-    const drape_real depth = drape_contact_depth(&s->implicit->contacts, x, &which, n);
+    const drape_real depth = drape_contact_depth(&s->implicit->contacts, x, start, h, &which, n);
     if (!(depth > 0)) return 0;
     const drape_real kc = contact_stiffness(s, i, h);
     if (push)
@@ -1063,12 +1064,13 @@ static void contact_system(const surface* s, implicit_level* lv, drape_real h)
     const contact_set* set = &s->implicit->contacts;
     for (int32_t i = 0; i < s->count; ++i) {
         const drape_real x[3] = {s->x[i], s->y[i], s->z[i]};
+        const drape_real start[3] = {s->implicit->xn[0][i], s->implicit->xn[1][i], s->implicit->xn[2][i]};
         drape_real n[3];
         int32_t which;
         lv->contact_k[i] = 0;
         lv->contact_grip[i] = 0;
         if (lv->free[i] == 0) continue;
-        const drape_real depth = drape_contact_depth(set, x, &which, n);
+        const drape_real depth = drape_contact_depth(set, x, start, h, &which, n);
         if (!(depth > 0)) continue;
         const drape_real kc = contact_stiffness(s, i, h);
         for (int a = 0; a < 3; ++a) lv->contact_dir[a][i] = n[a];
@@ -1086,14 +1088,15 @@ static void contact_system(const surface* s, implicit_level* lv, drape_real h)
 }
 
 /* 1 when the iterate has a free node within thickness whose contact the system left out. */
-static int contact_newly_touching(const surface* s, const implicit_level* lv)
+static int contact_newly_touching(const surface* s, const implicit_level* lv, drape_real h)
 {
     for (int32_t i = 0; i < s->count; ++i) {
         const drape_real x[3] = {s->x[i], s->y[i], s->z[i]};
+        const drape_real start[3] = {s->implicit->xn[0][i], s->implicit->xn[1][i], s->implicit->xn[2][i]};
         drape_real n[3];
         int32_t which;
         if (lv->free[i] != 0 && lv->contact_k[i] == 0 && lv->contact_grip[i] == 0 &&
-            drape_contact_depth(&s->implicit->contacts, x, &which, n) > 0)
+            drape_contact_depth(&s->implicit->contacts, x, start, h, &which, n) > 0)
             return 1;
     }
     return 0;
@@ -1557,7 +1560,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             /* Within tolerance the step is too small to be worth checking: take it whole, unless it
              * takes a node past a tether the system did not hold (its energy is not in the model). */
             if (last && lv->tethered && tether_newly_past(s, lv)) last = 0; /* and Newton goes on */
-            if (last && lv->contacting && contact_newly_touching(s, lv)) last = 0;
+            if (last && lv->contacting && contact_newly_touching(s, lv, h)) last = 0;
             if (last) {
                 accepted = 1;
                 break;

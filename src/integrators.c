@@ -403,6 +403,14 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
     return internal;
 }
 
+/* Nodes that began a substep of the current attempt inside a collider. */
+static int32_t surface_nodes_inside(const surface* s)
+{
+    int32_t inside = 0;
+    for (int32_t b = 0; b < s->band_count; ++b) inside += s->band_inside[b];
+    return inside;
+}
+
 /* A surface that stayed slower than its sleep speed for DRAPE_SLEEP_STEPS steps, with nothing
  * scheduled to change and no custom effect (which may change anything), falls asleep: it
  * stops, exactly, and skips its steps until something wakes it. */
@@ -496,6 +504,7 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     int out_of_range_seen = 0; /* an attempt left a state past the API's limits: the failure says so */
     for (int attempt = 0;; ++attempt) {
         if (pins && (attempt == 0 || keep_first)) drape_effects_apply_pins(world, s, 0, s->count, &start);
+        memset(s->band_inside, 0, sizeof(int32_t) * (size_t)s->band_count);
         if (s->pins_moving) drape_effects_clear_pin_work(world, s);
         budget.internal = run_substeps(world, s, effects, flags, dt, substeps, parallel, attempt == 0 && !keep_first,
                                        &budget.kinetic, &budget.custom);
@@ -519,7 +528,9 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
             if (!(strain > s->strain_limit) || !(strain > drape_guard_max_strain(s, 1))) break;
             s->overstretched_steps += 1;
             drape_log_warning(world->def.log, world->def.log_user, "drape_world_step", DRAPE_MESSAGE_OVERSTRETCHED);
-            if (!s->strain_retry) break;
+            /* Nodes coming out of a collider they began inside (src/contact.h) stretch their
+             * neighbours by design: more substeps would not change that, and the step is no blow-up. */
+            if (!s->strain_retry || surface_nodes_inside(s) > 0) break;
             overstretched = 1;
         }
         out_of_range_seen |= out_of_range;
@@ -541,6 +552,21 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     }
     /* After the accepted step, whatever the scheme (src/self_collision.h): backup still holds its start. */
     if (effects & EFFECT_SELF_COLLISION) drape_self_collision_step(world, s, 1);
+    if (effects & EFFECT_CONTACT) {
+        if (surface_nodes_inside(s) > 0) {
+            if (s->release_calm == 0) s->release_kinetic = budget.kinetic;
+            s->release_calm = CONTACT_RELEASE_CALM_TIME;
+            s->inside_steps += 1;
+            if (!(s->warned & SURFACE_WARNED_INSIDE)) {
+                s->warned |= SURFACE_WARNED_INSIDE;
+                drape_log_warning(world->def.log, world->def.log_user, "drape_world_step", DRAPE_MESSAGE_STARTS_INSIDE);
+            }
+        }
+        if (s->release_calm > 0) {
+            s->release_calm -= (double)dt;
+            drape_contact_calm(s, s->release_kinetic);
+        }
+    }
     s->last_substeps = substeps;
     s->needed_substeps = 0;
     if (s->pins_moving) drape_effects_pins_arrived(world, s);

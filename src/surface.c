@@ -398,6 +398,7 @@ drape_result drape_surface_get_info(const drape_world* world, drape_surface_id s
     info->energy_limited_steps = s->energy_limited_steps;
     info->max_strain = drape_guard_max_strain(s, 0);
     info->overstretched_steps = s->overstretched_steps;
+    info->inside_steps = s->inside_steps;
     info->needed_substeps = s->needed_substeps;
     info->solver_iterations_total = s->solver_iterations_total;
     info->tethered_nodes = s->tethered_nodes;

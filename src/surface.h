@@ -118,6 +118,9 @@ typedef struct surface {
     int32_t unconverged_steps;          ///< implicit and semi-implicit substeps that stopped short of their tolerance
     int32_t energy_limited_steps;       ///< implicit: substeps whose energy gain was given back (src/implicit.c)
     int32_t overstretched_steps;        ///< steps the strain limit undid (src/stability.c)
+    int32_t inside_steps;               ///< steps in which a node began a substep inside a collider (src/contact.h)
+    double release_calm;                ///< seconds left in which the surface is calmed after such a step
+    double release_kinetic;             ///< the kinetic energy when the release began (the calm's allowance)
     drape_real strain_limit;            ///< 0: no strain check
     int32_t strain_retry;               ///< 1: a step past the strain limit is undone and retried
     struct implicit_state* implicit;    ///< the implicit solver's arrays (src/implicit.h); NULL for the other schemes
@@ -162,11 +165,13 @@ typedef struct surface {
     int32_t *tether_heap, *tether_slot; ///< the search's scratch: the heap and each node's place in it
     double* tether_work;         ///< per band: the energy the corrections added over the current step
     int32_t* band_degenerate;
+    int32_t* band_inside;        ///< per band: nodes that began a substep of the current step inside a collider (src/contact.h)
 } surface;
 
 /// Warnings said once a surface (surface.warned).
 #define SURFACE_WARNED_TETHERS 1
 #define SURFACE_WARNED_LONG_SUBSTEP 2
+#define SURFACE_WARNED_INSIDE 4
 
 /// Local coordinates. Every position the arrays hold (x y z, the rest positions r, pin targets,
 /// and whatever else the core keeps of a surface in space) is relative to s->origin, kept in

@@ -37,7 +37,7 @@ size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator, int32_t teth
     const int32_t count = m * n, bands = band_count_of(n);
     return memory_align(sizeof(surface)) + NODE_ARRAYS * node_array_bytes(count) + array_bytes(9 * m * bands) +
            3 * array_bytes(m) + 3 * array_bytes(n) + memory_align(sizeof(double) * (size_t)bands) +
-           memory_align(sizeof(int32_t) * (size_t)bands) +
+           memory_align(2 * sizeof(int32_t) * (size_t)bands) +
            (integrator == DRAPE_INTEGRATOR_IMPLICIT ? drape_implicit_bytes(m, n) : 0) +
            (tethers ? drape_tethers_bytes(count, bands) : 0);
 }
@@ -51,7 +51,7 @@ size_t drape_layout_bytes_fixed(void)
 }
 
 /* With m, n >= 3 and B = ceil(n / 16) bands: 9 m B <= 9 m n / 16 + 9 m, 9 m + 3 m <= 4 m n,
- * 3 n <= m n and the 12 bytes a band <= one real a node, so NODE_ARRAYS + 7 reals a node bound
+ * 3 n <= m n and the 16 bytes a band <= one real a node, so NODE_ARRAYS + 7 reals a node bound
  * everything and surface_bytes <= fixed + count * per_node for every shape. */
 size_t drape_layout_bytes_per_node(void)
 {
@@ -98,7 +98,8 @@ void drape_layout_arrays(surface* s)
     s->band_energy = (double*)(void*)cursor;
     cursor += memory_align(sizeof(double) * (size_t)s->band_count);
     s->band_degenerate = (int32_t*)(void*)cursor;
-    cursor += memory_align(sizeof(int32_t) * (size_t)s->band_count);
+    s->band_inside = s->band_degenerate + s->band_count;
+    cursor += memory_align(2 * sizeof(int32_t) * (size_t)s->band_count);
     s->implicit = NULL;
     if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) cursor += drape_implicit_layout(s, cursor);
     if (s->tethers) drape_tethers_layout(s, cursor);

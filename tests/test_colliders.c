@@ -1,7 +1,7 @@
 /* Colliders: nodes stay outside every shape at every step (resting, sliding, moving colliders, a
  * sheet dropped from 2 m) with every integrator; Coulomb friction on an inclined plane; a fast
  * sphere pushes a hanging sheet without tunnelling; a sheet stays draped on a rod thinner than
- * its grid's gaps at the game preset; a moving floor carries the cloth; bad
+ * its grid's gaps at the game preset; a sheet placed through a sphere comes out of it; a moving floor carries the cloth; bad
  * definitions are refused with nothing changed; a far collider changes no byte. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -500,6 +500,62 @@ static void sheet_stays_on_a_thin_diagonal_rod(void** state)
     }
 }
 
+static int32_t inside_messages;
+static void count_inside_message(int32_t severity, int32_t message, const char* text, void* user)
+{
+    (void)severity;
+    (void)text;
+    (void)user;
+    if (message == DRAPE_MESSAGE_STARTS_INSIDE) inside_messages += 1;
+}
+
+/* [contact-60]: a sheet placed cutting through a sphere (its middle 15 cm inside) comes out over the
+ * first frames, says so once, and never fails a step (the game preset at 1/60 s failed its first
+ * step as "unstable", explicit Euler its second); a sheet placed within thickness steps as usual. */
+static void sheet_placed_through_a_sphere_comes_out(void** state)
+{
+    (void)state;
+    const int32_t side = 16;
+    static drape_real xyz[3 * 16 * 16];
+    for (int c = 0; c < 3; ++c) {
+        drape_world_def wdef = drape_default_world_def();
+        wdef.log = count_inside_message;
+        inside_messages = 0;
+        test_world tw;
+        assert_int_equal(test_world_make(&tw, &wdef), 0);
+        drape_collider_def ball = drape_default_collider_def();
+        ball.radius = 0.2f;
+        ball.center[1] = 0.4f;
+        drape_collider_id ball_id;
+        assert_int_equal(drape_collider_create(tw.world, &ball, &ball_id), DRAPE_OK);
+        const int within = c == 2;
+        drape_surface_def sdef = horizontal_sheet(side, within ? 0.4 + 0.2 + 0.5 * THICKNESS : 0.45,
+                                                  c == 1 ? DRAPE_INTEGRATOR_EULER : DRAPE_INTEGRATOR_IMPLICIT);
+        if (c != 1) assert_int_equal(drape_surface_def_use_game_preset(&sdef), DRAPE_OK);
+        drape_surface_id surface;
+        assert_int_equal(drape_surface_create(tw.world, &sdef, &surface), DRAPE_OK);
+        const double dt = c == 1 ? 0.002 : 1.0 / 60;
+        const int steps = (int)(0.5 / dt + 0.5);
+        for (int step = 0; step < steps; ++step) assert_int_equal(drape_world_step(tw.world, (drape_real)dt), DRAPE_OK);
+        const double d = nearest(tw.world, surface, ball_id, side * side, xyz);
+        drape_surface_info info;
+        assert_int_equal(drape_surface_get_info(tw.world, surface, &info), DRAPE_OK);
+        printf("  %s: after 0.5 s the nearest node %.4f m from the sphere, %d steps taking nodes out, %d message(s)\n",
+               within ? "game preset, placed within thickness" : (c == 1 ? "euler, placed through" : "game preset, placed through"),
+               d, (int)info.inside_steps, (int)inside_messages);
+        assert_true(d >= 0.9 * THICKNESS);
+        assert_int_equal(info.failed_steps, 0);
+        if (within) {
+            assert_int_equal(info.inside_steps, 0);
+            assert_int_equal(inside_messages, 0);
+        } else {
+            assert_true(info.inside_steps > 0);
+            assert_int_equal(inside_messages, 1);
+        }
+        test_world_free(&tw);
+    }
+}
+
 static void log_message(int32_t severity, int32_t message, const char* text, void* user)
 {
     (void)severity;
@@ -819,6 +875,7 @@ int main(void)
         cmocka_unit_test(inclined_plane_obeys_coulomb),
         cmocka_unit_test(fast_sphere_pushes_hanging_sheet),
         cmocka_unit_test(sheet_stays_on_a_thin_diagonal_rod),
+        cmocka_unit_test(sheet_placed_through_a_sphere_comes_out),
         cmocka_unit_test(moving_floor_carries_sheet),
         cmocka_unit_test(moving_shapes_keep_nodes_outside),
         cmocka_unit_test(moving_collider_wakes_sleeper),

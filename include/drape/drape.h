@@ -186,6 +186,7 @@ DRAPE_API int32_t drape_cpu_has_avx2(void);
     X(DRAPE_MESSAGE_OVERSTRETCHED, 130, "a step stretched a grid edge past the surface's strain_limit (counted in overstretched_steps; with strain_retry it is undone and retried with 4 times the substeps)") \
     X(DRAPE_MESSAGE_OVERSTRETCHED_FAILED, 131, "a step stretched a grid edge past the surface's strain_limit even at max_substeps; its last good state is kept") \
     X(DRAPE_MESSAGE_TETHERS_UNANCHORED, 133, "tethers are on but no pin of the surface is active: they hold nothing (said once a surface)") \
+    X(DRAPE_MESSAGE_STARTS_INSIDE, 135, "nodes began a step inside a collider: they are taken out at 1 m/s with no velocity given, over the next steps (counted in inside_steps; said once a surface)") \
     X(DRAPE_MESSAGE_LONG_SUBSTEP, 134, "a substep of more than 0.1 s: backward Euler damps and shortens motion that long past recognition; step once a frame (said once a surface)") \
     X(DRAPE_MESSAGE_STRAIN_LIMIT, 132, "strain_limit must be finite and >= 0, and strain_retry 0 or 1") \
     X(DRAPE_MESSAGE_IMPLICIT_UNCONVERGED, 51, "an implicit step stopped before Newton reached newton_tolerance (counted in unconverged_steps)") \
@@ -470,6 +471,8 @@ typedef struct drape_surface_info {
     drape_real max_strain;         ///< the largest |length / rest - 1| over the grid's edges now (one pass over them). (0.4)
     int32_t overstretched_steps;   ///< steps the strain limit undid (each retried, or failed at max_substeps), since
                                    ///< creation; each is logged (DRAPE_MESSAGE_OVERSTRETCHED). (0.4)
+    int32_t inside_steps;          ///< steps in which nodes began a substep inside a collider and were taken out of it
+                                   ///< gradually (DRAPE_MESSAGE_STARTS_INSIDE), since creation. (0.4)
 } drape_surface_info;
 
 /// Energies of a surface in joules: kinetic, internal (the Cosserat energy E) and gravity (-sum m g . r).

@@ -954,6 +954,7 @@ static int run_scene(const options* o) {
         if (info.unconverged_steps > 0) printf(" unconverged=%ld", (long)info.unconverged_steps);
         if (info.energy_limited_steps > 0) printf(" limited=%ld", (long)info.energy_limited_steps);
         if (info.overstretched_steps > 0) printf(" overstretched=%ld", (long)info.overstretched_steps);
+        if (info.inside_steps > 0) printf(" inside=%ld", (long)info.inside_steps);
         if (info.rejected_steps > 0) printf(" rejected=%ld", (long)info.rejected_steps);
         if (info.failed_steps > 0) printf(" failed=%ld", (long)info.failed_steps);
         printf("\n");
