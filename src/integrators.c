@@ -8,6 +8,7 @@
 
 #include "check.h"
 #include "contact.h"
+#include "contact_edges.h"
 #include "effects.h"
 #include "local_frame.h"
 #include "implicit.h"
@@ -303,6 +304,9 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         (effects & EFFECT_SELF_COLLISION) ? drape_self_collision_interval(world, s, h, substeps) : substeps;
     s->self_passes = 0;
     s->self_overloaded = 0;
+    /* A collider thinner than about the spacing may pass between nodes: the edges' contact follows
+     * the nodes' (src/contact_edges.h), over the whole surface. */
+    const int edges = (effects & EFFECT_CONTACT) && drape_contact_edges_wanted(world, s);
     if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) {
         /* Backward Euler (src/implicit.c): the same phases, the update replaced by a Newton solve. */
         for (int32_t step = 0; step < substeps; ++step) {
@@ -328,6 +332,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
                  * every scheme (src/contact.h), takes the rest to thickness exactly. */
                 drape_integrator_run_bands(world, s, parallel, contact_task, &work);
                 for (int32_t b = 0; b < s->band_count; ++b) *custom += s->band_energy[b];
+                if (edges) *custom += drape_contact_edges_apply(world, s, &work.contact);
             }
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
             /* The solve left the held nodes at v = 0: the pins give them their path's velocity back
@@ -343,7 +348,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         drape_integrator_run_bands(world, s, parallel, check_task, &work);
         return internal;
     }
-    const int whole = (effects & EFFECT_CUSTOM) || s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT;
+    const int whole = (effects & EFFECT_CUSTOM) || s->integrator == DRAPE_INTEGRATOR_SEMI_IMPLICIT || edges;
     for (int32_t step = 0; step < substeps; ++step) {
         work.flags = flags | (step == 0 || (step == 1 && (effects & EFFECT_CONTACT)) ? (uint32_t)MODEL_ENERGY : 0u);
         work.path.along = (drape_real)(step + 1) / (drape_real)substeps;
@@ -385,6 +390,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
         if (whole && (effects & EFFECT_CONTACT)) drape_integrator_run_bands(world, s, parallel, contact_task, &work);
         if (effects & EFFECT_CONTACT)
             for (int32_t b = 0; b < s->band_count; ++b) *custom += s->band_energy[b];
+        if (edges) *custom += drape_contact_edges_apply(world, s, &work.contact);
         if (s->integrator == DRAPE_INTEGRATOR_VERLET) s->verlet_started = 1;
         if (whole) {
             if (effects & EFFECT_CUSTOM) *custom += call_effect(s, DRAPE_EFFECT_PHASE_CONSTRAIN, h);
@@ -395,6 +401,14 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
     }
     if (whole) drape_integrator_run_bands(world, s, parallel, check_task, &work);
     return internal;
+}
+
+/* Nodes that began a substep of the current attempt inside a collider. */
+static int32_t surface_nodes_inside(const surface* s)
+{
+    int32_t inside = 0;
+    for (int32_t b = 0; b < s->band_count; ++b) inside += s->band_inside[b];
+    return inside;
 }
 
 /* A surface that stayed slower than its sleep speed for DRAPE_SLEEP_STEPS steps, with nothing
@@ -490,6 +504,7 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     int out_of_range_seen = 0; /* an attempt left a state past the API's limits: the failure says so */
     for (int attempt = 0;; ++attempt) {
         if (pins && (attempt == 0 || keep_first)) drape_effects_apply_pins(world, s, 0, s->count, &start);
+        memset(s->band_inside, 0, sizeof(int32_t) * (size_t)s->band_count);
         if (s->pins_moving) drape_effects_clear_pin_work(world, s);
         budget.internal = run_substeps(world, s, effects, flags, dt, substeps, parallel, attempt == 0 && !keep_first,
                                        &budget.kinetic, &budget.custom);
@@ -513,7 +528,9 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
             if (!(strain > s->strain_limit) || !(strain > drape_guard_max_strain(s, 1))) break;
             s->overstretched_steps += 1;
             drape_log_warning(world->def.log, world->def.log_user, "drape_world_step", DRAPE_MESSAGE_OVERSTRETCHED);
-            if (!s->strain_retry) break;
+            /* Nodes coming out of a collider they began inside (src/contact.h) stretch their
+             * neighbours by design: more substeps would not change that, and the step is no blow-up. */
+            if (!s->strain_retry || surface_nodes_inside(s) > 0) break;
             overstretched = 1;
         }
         out_of_range_seen |= out_of_range;
@@ -535,6 +552,21 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
     }
     /* After the accepted step, whatever the scheme (src/self_collision.h): backup still holds its start. */
     if (effects & EFFECT_SELF_COLLISION) drape_self_collision_step(world, s, 1);
+    if (effects & EFFECT_CONTACT) {
+        if (surface_nodes_inside(s) > 0) {
+            if (s->release_calm == 0) s->release_kinetic = budget.kinetic;
+            s->release_calm = CONTACT_RELEASE_CALM_TIME;
+            s->inside_steps += 1;
+            if (!(s->warned & SURFACE_WARNED_INSIDE)) {
+                s->warned |= SURFACE_WARNED_INSIDE;
+                drape_log_warning(world->def.log, world->def.log_user, "drape_world_step", DRAPE_MESSAGE_STARTS_INSIDE);
+            }
+        }
+        if (s->release_calm > 0) {
+            s->release_calm -= (double)dt;
+            drape_contact_calm(s, s->release_kinetic);
+        }
+    }
     s->last_substeps = substeps;
     s->needed_substeps = 0;
     if (s->pins_moving) drape_effects_pins_arrived(world, s);
