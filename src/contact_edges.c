@@ -162,6 +162,123 @@ static int thin_for(const surface* s, drape_real r)
     return 4 * (2 * r * t + t * t) < longest * longest;
 }
 
+/* The nodes of record e. */
+static void record_nodes(const surface* s, const contact_edge_set* set, int32_t e, int32_t* a, int32_t* b)
+{
+    const int32_t code = set->code[e];
+    *a = code / 4;
+    const int32_t kind = code % 4;
+    *b = *a + (kind == 0 ? 1 : (kind == 1 ? s->m : s->m + 1));
+}
+
+/* g of record e at s's positions. */
+static drape_real record_gap(const surface* s, const contact_edge_set* set, int32_t e)
+{
+    int32_t a, b;
+    record_nodes(s, set, e, &a, &b);
+    const drape_real w = set->w[e];
+    const drape_real p[3] = {(1 - w) * s->x[a] + w * s->x[b], (1 - w) * s->y[a] + w * s->y[b], (1 - w) * s->z[a] + w * s->z[b]};
+    return p[0] * set->normal[0][e] + p[1] * set->normal[1][e] + p[2] * set->normal[2][e] - set->offset[e];
+}
+
+void drape_contact_edges_collect(const surface* s, const contact_set* shapes, const drape_real* const xn[3],
+                                 drape_real reach, contact_edge_set* set)
+{
+    set->count = 0;
+    const int32_t m = s->m;
+    for (int32_t j = 0; j < shapes->count; ++j) {
+        const contact_shape* sh = &shapes->shape[j];
+        if (sh->shape == DRAPE_COLLIDER_PLANE || !thin_for(s, smallest_size(sh))) continue;
+        const drape_real pad = sh->thickness + reach;
+        for (int32_t i = 0; i < s->count && set->count < set->capacity; ++i) {
+            const int32_t k = i % m, l = i / m;
+            const drape_real xa[3] = {xn[0][i], xn[1][i], xn[2][i]};
+            drape_real n[3];
+            if (!(drape_contact_distance(sh, xa, n) < pad + (drape_real)1.5 * (s->h1 + s->h2))) continue;
+            for (int kind = 0; kind < 3 && set->count < set->capacity; ++kind) {
+                if ((kind != 1 && k + 1 >= m) || (kind != 0 && l + 1 >= s->n)) continue;
+                const int32_t b = i + (kind == 0 ? 1 : (kind == 1 ? m : m + 1));
+                const drape_real xb[3] = {xn[0][b], xn[1][b], xn[2][b]};
+                drape_real t;
+                const drape_real d = drape_contact_nearest_on_segment(sh, xa, xb, &t, n);
+                if (!(d < pad) || !(d > 0)) continue;
+                const int32_t e = set->count++;
+                set->code[e] = 4 * i + kind;
+                set->w[e] = t;
+                drape_real offset = 0;
+                for (int c = 0; c < 3; ++c) {
+                    set->normal[c][e] = n[c];
+                    offset += ((1 - t) * xa[c] + t * xb[c] - d * n[c]) * n[c];
+                }
+                set->offset[e] = offset + sh->thickness;
+                set->stiffness[e] = 0;
+                set->system[e] = 0;
+            }
+        }
+    }
+}
+
+double drape_contact_edges_energy(const surface* s, const contact_edge_set* set, const drape_real* free,
+                                  drape_real* const gradient[3])
+{
+    double energy = 0;
+    for (int32_t e = 0; e < set->count; ++e) {
+        const drape_real g = record_gap(s, set, e);
+        if (!(g < 0)) continue;
+        int32_t a, b;
+        record_nodes(s, set, e, &a, &b);
+        if (free[a] == 0 && free[b] == 0) continue;
+        const drape_real kc = set->stiffness[e], w = set->w[e];
+        energy += 0.5 * (double)kc * (double)g * (double)g;
+        if (!gradient) continue;
+        for (int c = 0; c < 3; ++c) {
+            const drape_real along = kc * g * set->normal[c][e];
+            gradient[c][a] += free[a] * (1 - w) * along;
+            gradient[c][b] += free[b] * w * along;
+        }
+    }
+    return energy;
+}
+
+void drape_contact_edges_system(const surface* s, contact_edge_set* set, drape_real h, drape_real* block)
+{
+    for (int32_t e = 0; e < set->count; ++e) {
+        set->system[e] = 0;
+        if (!(record_gap(s, set, e) < 0)) continue;
+        int32_t a, b;
+        record_nodes(s, set, e, &a, &b);
+        const drape_real k = h * h * set->stiffness[e], w = set->w[e];
+        set->system[e] = k;
+        block[a] += k * (1 - w) * (1 - w);
+        block[b] += k * w * w;
+    }
+}
+
+void drape_contact_edges_times(const surface* s, const contact_edge_set* set, const drape_real* free,
+                               const drape_real* const u[3], drape_real* const out[3])
+{
+    for (int32_t e = 0; e < set->count; ++e) {
+        const drape_real k = set->system[e];
+        if (k == 0) continue;
+        int32_t a, b;
+        record_nodes(s, set, e, &a, &b);
+        const drape_real w = set->w[e];
+        drape_real along = 0;
+        for (int c = 0; c < 3; ++c) along += set->normal[c][e] * ((1 - w) * u[c][a] + w * u[c][b]);
+        for (int c = 0; c < 3; ++c) {
+            out[c][a] += free[a] * k * (1 - w) * along * set->normal[c][e];
+            out[c][b] += free[b] * k * w * along * set->normal[c][e];
+        }
+    }
+}
+
+int drape_contact_edges_newly_touching(const surface* s, const contact_edge_set* set)
+{
+    for (int32_t e = 0; e < set->count; ++e)
+        if (set->system[e] == 0 && record_gap(s, set, e) < 0) return 1;
+    return 0;
+}
+
 int drape_contact_edges_wanted(const struct drape_world* world, const surface* s)
 {
     const collider_store* store = &world->colliders;

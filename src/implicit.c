@@ -93,7 +93,8 @@ static int32_t level_dims(int32_t m, int32_t n, int32_t dims[][2])
 
 #define LEVEL_NODE_ARRAYS 29 /* a1 a2 nn (9), t1 t2, diag, fluid, free, inv_block (6), u b r (9) */
 #define LEVEL_EDGE_ARRAYS 6
-#define FINE_EXTRA_ARRAYS 36 /* xn, vn, xk, fext, grad, ap, tether_k, tether_dir, contact_k, contact_dir, grip, u, xbar, vbar */
+#define FINE_EXTRA_ARRAYS 45 /* xn, vn, xk, fext, grad, ap, tether_k, tether_dir, contact_k, contact_dir, grip, u, xbar, vbar,
+                              * the edge records (code, w, normal, offset, stiffness, system) and edge_block */
 
 static size_t reals_bytes(int32_t count) { return memory_align(sizeof(drape_real) * (size_t)count); }
 
@@ -148,10 +149,21 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor)
     TAKE(st->level[0].contact_grip, s->count);
     TAKE(st->level[0].tether_k, s->count);
     TAKE(st->level[0].contact_k, s->count);
+    st->edges.code = (int32_t*)(void*)cursor;
+    cursor += reals_bytes(s->count); /* int32_t is no larger than a drape_real */
+    TAKE(st->edges.w, s->count);
+    for (int a = 0; a < 3; ++a) TAKE(st->edges.normal[a], s->count);
+    TAKE(st->edges.offset, s->count);
+    TAKE(st->edges.stiffness, s->count);
+    TAKE(st->edges.system, s->count);
+    TAKE(st->edge_block, s->count);
+    st->edges.capacity = s->count;
+    st->edges.count = 0;
     for (int32_t L = 0; L < st->level_count; ++L) {
         implicit_level* lv = &st->level[L];
         lv->tethered = 0;
         lv->contacting = 0;
+        lv->edged = 0;
         lv->m = dims[L][0];
         lv->n = dims[L][1];
         lv->count = lv->m * lv->n;
@@ -463,6 +475,7 @@ static void level_apply(const implicit_level* lv, const surface_coefficients* co
                 const drape_real along = kc * (c[0][i] * u[0][i] + c[1][i] * u[1][i] + c[2][i] * u[2][i]);
                 for (int a = 0; a < 3; ++a) out[a][i] += lv->free[i] * along * c[a][i];
             }
+        if (lv->fine && lv->edged) drape_contact_edges_times(fine, &fine->implicit->edges, lv->free, u, out);
         return;
     }
 }
@@ -617,6 +630,11 @@ static void level_blocks(const implicit_level* lv, const surface_coefficients* c
     const drape_real* const cd[3] = {contacts ? lv->contact_dir[0] : lv->nn[0], contacts ? lv->contact_dir[1] : lv->nn[1],
                                      contacts ? lv->contact_dir[2] : lv->nn[2]};
     const double contacted = contacts ? 1 : 0;
+    /* The edges' contact on level 0: an isotropic bound of its blocks, for the smoother only (the
+     * operator takes the edges' exact terms, src/contact_edges.h). */
+    const int edges = lv->fine && lv->edged;
+    const drape_real* const eb_of = edges ? lv->fine->implicit->edge_block : lv->diag;
+    const double edged = edges ? 1 : 0;
     DRAPE_SIMD_LOOP("omp simd")
     for (int32_t i = 0; i < lv->count; ++i) {
         double b[6];
@@ -625,12 +643,13 @@ static void level_blocks(const implicit_level* lv, const surface_coefficients* c
         const double fl = (double)lv->fluid[i], dg = (double)lv->diag[i];
         const double tk = tethered * (double)tk_of[i], t[3] = {(double)td[0][i], (double)td[1][i], (double)td[2][i]};
         const double kc = contacted * (double)kc_of[i], c[3] = {(double)cd[0][i], (double)cd[1][i], (double)cd[2][i]};
-        b[0] += dg + fl * nrm[0] * nrm[0] + tk * t[0] * t[0] + kc * c[0] * c[0];
+        const double eb = edged * (double)eb_of[i];
+        b[0] += dg + fl * nrm[0] * nrm[0] + tk * t[0] * t[0] + kc * c[0] * c[0] + eb;
         b[1] += fl * nrm[0] * nrm[1] + tk * t[0] * t[1] + kc * c[0] * c[1];
         b[2] += fl * nrm[0] * nrm[2] + tk * t[0] * t[2] + kc * c[0] * c[2];
-        b[3] += dg + fl * nrm[1] * nrm[1] + tk * t[1] * t[1] + kc * c[1] * c[1];
+        b[3] += dg + fl * nrm[1] * nrm[1] + tk * t[1] * t[1] + kc * c[1] * c[1] + eb;
         b[4] += fl * nrm[1] * nrm[2] + tk * t[1] * t[2] + kc * c[1] * c[2];
-        b[5] += dg + fl * nrm[2] * nrm[2] + tk * t[2] * t[2] + kc * c[2] * c[2];
+        b[5] += dg + fl * nrm[2] * nrm[2] + tk * t[2] * t[2] + kc * c[2] * c[2] + eb;
         /* Inverse of the symmetric [[b0 b1 b2] [b1 b3 b4] [b2 b4 b5]] by cofactors. */
         const double c0 = b[3] * b[5] - b[4] * b[4], c1 = b[2] * b[4] - b[1] * b[5], c2 = b[1] * b[4] - b[2] * b[3];
         const double det = b[0] * c0 + b[1] * c1 + b[2] * c2;
@@ -1249,6 +1268,7 @@ static void gradient(const drape_world* world, surface* s, uint32_t effects, dra
             if (friction_energy(s, lv, i, h, push) > 0)
                 for (int a = 0; a < 3; ++a) st->grad[a][i] += push[a];
         }
+    if (st->edges.count > 0) (void)drape_contact_edges_energy(s, &st->edges, lv->free, st->grad);
     if (!tethers_in_solve(s, effects)) return;
     for (int32_t i = 0; i < s->count; ++i) {
         drape_real pull[3] = {0, 0, 0};
@@ -1298,7 +1318,8 @@ static double potential_rest(const drape_world* world, const surface* s, uint32_
                         node[j] += contact_energy(s, first + j, h, NULL) + friction_energy(s, lv, first + j, h, NULL);
             lanes_add(lane, node, first, count);
         }
-    return lanes_total(lane);
+    const double edges = st->edges.count > 0 ? drape_contact_edges_energy(s, &st->edges, lv->free, NULL) : 0;
+    return lanes_total(lane) + edges;
 }
 
 /* The free nodes at x_n + h v_n (extrapolate 0) or at x_n + h (2 v_n - v_n-1) (extrapolate 1;
@@ -1341,6 +1362,11 @@ static void build_system(const drape_world* world, surface* s, uint32_t effects,
     if (lv->tethered) tether_system(s, lv);
     lv->contacting = contacts_in_solve(s);
     if (lv->contacting) contact_system(s, lv, h);
+    lv->edged = st->edges.count > 0;
+    if (lv->edged) {
+        memset(st->edge_block, 0, sizeof(drape_real) * (size_t)s->count);
+        drape_contact_edges_system(s, &st->edges, h, st->edge_block);
+    }
     level_blocks(lv, &s->coefficients, curvature, h);
     if (DRAPE_IMPLICIT_PRECONDITIONER == 0) return;
     for (int32_t L = 1; L < st->level_count; ++L) {
@@ -1666,6 +1692,11 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         }
         drape_contact_gather(world, s, substep, 2 * reach, &st->contacts);
         memset(lv->contact_grip, 0, sizeof(drape_real) * (size_t)s->count);
+        /* The edges against thin colliders (src/contact_edges.h), planes frozen at the substep's start. */
+        drape_contact_edges_collect(s, &st->contacts, (const drape_real* const*)st->xn, 2 * reach, &st->edges);
+        for (int32_t e = 0; e < st->edges.count; ++e) st->edges.stiffness[e] = contact_stiffness(s, st->edges.code[e] / 4, hs);
+    } else {
+        st->edges.count = 0;
     }
     double energy = stress_pass(&work, parallel, pass_flags);
 
@@ -1728,6 +1759,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
              * takes a node past a tether the system did not hold (its energy is not in the model). */
             if (last && lv->tethered && tether_newly_past(s, lv)) last = 0; /* and Newton goes on */
             if (last && lv->contacting && contact_newly_touching(s, lv, h)) last = 0;
+            if (last && lv->edged && drape_contact_edges_newly_touching(s, &st->edges)) last = 0;
             if (last) {
                 accepted = 1;
                 break;

@@ -6,6 +6,7 @@
 #define DRAPE_IMPLICIT_H
 
 #include "contact.h"
+#include "contact_edges.h"
 #include "world.h"
 
 /// Most grid levels of the multigrid hierarchy (a 65536-node side needs 16).
@@ -34,6 +35,7 @@ typedef struct implicit_level {
     drape_real *tether_k, *tether_dir[3]; ///< level 0 only (NULL on coarse ones): h^2 kt L / d along the
                                           ///< unit tether direction of a node past its limit, else 0
     int32_t contacting;                   ///< level 0: 1 while contact terms are part of the system
+    int32_t edged;                        ///< level 0: 1 while edge contact terms are (src/contact_edges.h)
     drape_real *contact_k, *contact_dir[3]; ///< level 0 only: h^2 (kc - kf) along the outward normal of a
                                             ///< node within thickness of a collider, else 0 (kf: friction)
     drape_real *contact_grip, *contact_u[3]; ///< level 0 only: friction times the normal force (N) of the
@@ -59,7 +61,9 @@ typedef struct implicit_state {
     drape_real history_h;
     double internal_start; ///< the internal energy at the start of the substep
     int32_t extrapolate;   ///< 1 after a converged substep: the next starts at constant acceleration
-    contact_set contacts;  ///< the colliders the substep's solve holds as a potential (docs/implicit.md, "Contact")
+    contact_set contacts;  ///< the colliders the substep's solve holds as a potential (docs/colliders.md)
+    contact_edge_set edges; ///< the grid edges it holds against thin colliders (src/contact_edges.h)
+    drape_real* edge_block; ///< per node: the edges' isotropic bound for the smoother's blocks
 } implicit_state;
 
 /// Bytes of the solver's arrays for an m x n grid.

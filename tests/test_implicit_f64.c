@@ -6,6 +6,8 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -275,6 +277,109 @@ static void bdf2_steps_are_second_order(void** state)
     }
 }
 
+/* [contact-60] The edges' contact potential (src/contact_edges.h) on a rumpled sheet pushed into a
+ * thin rod across it: its gradient against central differences of its energy, and its system
+ * (h^2 times its Gauss-Newton Hessian, the whole Hessian away from the active set's border)
+ * against differences of the gradient. */
+static void edge_contact_gradient_and_system_match_the_energy(void** state)
+{
+    (void)state;
+    test_world tw;
+    drape_surface_id id;
+    uint64_t seed = 77;
+    surface* s = make_rumpled_surface(&tw, &id, &seed);
+    implicit_state* st = s->implicit;
+    contact_set set;
+    memset(&set, 0, sizeof set);
+    set.count = 1;
+    contact_shape* rod = &set.shape[0];
+    rod->shape = DRAPE_COLLIDER_CAPSULE;
+    rod->p[0] = -1, rod->p[1] = -1, rod->p[2] = 0.05;
+    rod->q[0] = 2, rod->q[1] = 2, rod->q[2] = 0.05;
+    rod->radius = 0.02;
+    rod->thickness = 0.01;
+    drape_real* xn[3];
+    for (int a = 0; a < 3; ++a) {
+        xn[a] = (drape_real*)malloc(sizeof(drape_real) * (size_t)s->count);
+        memcpy(xn[a], a == 0 ? s->x : (a == 1 ? s->y : s->z), sizeof(drape_real) * (size_t)s->count);
+    }
+    /* The rod lies 5 cm above the sheet's plane: the records come from the start; then the nodes
+     * near the rod's line go up into it. */
+    drape_contact_edges_collect(s, &set, (const drape_real* const*)xn, 0.2, &st->edges);
+    assert_true(st->edges.count > 0);
+    for (int32_t e = 0; e < st->edges.count; ++e) st->edges.stiffness[e] = 1000 + 100 * e;
+    for (int32_t i = 0; i < s->count; ++i) {
+        const double across = ((double)s->x[i] - (double)s->y[i]) / sqrt(2.0);
+        if (fabs(across) < 0.15) s->z[i] += 0.06 + 0.01 * test_random(&seed);
+    }
+    drape_real* free_nodes = (drape_real*)malloc(sizeof(drape_real) * (size_t)s->count);
+    for (int32_t i = 0; i < s->count; ++i) free_nodes[i] = i == 3 ? 0 : 1;
+    drape_real* grad[3];
+    for (int a = 0; a < 3; ++a) grad[a] = (drape_real*)calloc((size_t)s->count, sizeof(drape_real));
+    const double energy = drape_contact_edges_energy(s, &st->edges, free_nodes, grad);
+    assert_true(energy > 0);
+    drape_real* const x[3] = {s->x, s->y, s->z};
+    const double eps = 1e-7;
+    double worst = 0, largest = 0;
+    for (int32_t i = 0; i < s->count; ++i)
+        for (int a = 0; a < 3; ++a) {
+            if (free_nodes[i] == 0) continue;
+            const drape_real keep = x[a][i];
+            x[a][i] = keep + eps;
+            const double up = drape_contact_edges_energy(s, &st->edges, free_nodes, NULL);
+            x[a][i] = keep - eps;
+            const double down = drape_contact_edges_energy(s, &st->edges, free_nodes, NULL);
+            x[a][i] = keep;
+            const double fd = (up - down) / (2 * eps);
+            worst = fabs(fd - (double)grad[a][i]) > worst ? fabs(fd - (double)grad[a][i]) : worst;
+            largest = fabs((double)grad[a][i]) > largest ? fabs((double)grad[a][i]) : largest;
+        }
+    print_message("edges' contact: %d records, energy %.4g J, gradient error %.3g of its largest entry %.3g\n",
+                  (int)st->edges.count, energy, worst / largest, largest);
+    assert_true(worst <= 1e-6 * largest);
+    /* The system along a random u against the gradient's change along it (h = 1). */
+    const drape_real h = 1;
+    drape_real* block = (drape_real*)calloc((size_t)s->count, sizeof(drape_real));
+    drape_contact_edges_system(s, &st->edges, h, block);
+    drape_real *u[3], *ku[3], *gp[3], *gm[3];
+    for (int a = 0; a < 3; ++a) {
+        u[a] = (drape_real*)calloc((size_t)s->count, sizeof(drape_real));
+        ku[a] = (drape_real*)calloc((size_t)s->count, sizeof(drape_real));
+        gp[a] = (drape_real*)calloc((size_t)s->count, sizeof(drape_real));
+        gm[a] = (drape_real*)calloc((size_t)s->count, sizeof(drape_real));
+        for (int32_t i = 0; i < s->count; ++i) u[a][i] = free_nodes[i] * test_random(&seed);
+    }
+    drape_contact_edges_times(s, &st->edges, free_nodes, (const drape_real* const*)u, ku);
+    const double step = 1e-8;
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < s->count; ++i) x[a][i] += step * u[a][i];
+    (void)drape_contact_edges_energy(s, &st->edges, free_nodes, gp);
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < s->count; ++i) x[a][i] -= 2 * step * u[a][i];
+    (void)drape_contact_edges_energy(s, &st->edges, free_nodes, gm);
+    double diff = 0, norm = 0;
+    for (int a = 0; a < 3; ++a)
+        for (int32_t i = 0; i < s->count; ++i) {
+            const double fd = ((double)gp[a][i] - (double)gm[a][i]) / (2 * step);
+            diff += (fd - (double)ku[a][i]) * (fd - (double)ku[a][i]);
+            norm += fd * fd;
+        }
+    print_message("edges' contact: system error %.3g of |H u|\n", sqrt(diff / norm));
+    assert_true(norm > 0);
+    assert_true(sqrt(diff / norm) <= 1e-6);
+    for (int a = 0; a < 3; ++a) {
+        free(xn[a]);
+        free(grad[a]);
+        free(u[a]);
+        free(ku[a]);
+        free(gp[a]);
+        free(gm[a]);
+    }
+    free(block);
+    free(free_nodes);
+    test_world_free(&tw);
+}
+
 /* The same four cases with "centred": its Gauss-Newton operator on level 0 (the exact Hessian
  * under pure tension, positive semi-definite), its diagonal blocks, and converged steps of first order. */
 static void centred_cases(void** state)
@@ -296,6 +401,7 @@ int main(void)
         cmocka_unit_test(diagonal_blocks_match_the_product),
         cmocka_unit_test(converged_steps_are_first_order),
         cmocka_unit_test(bdf2_steps_are_second_order),
+        cmocka_unit_test(edge_contact_gradient_and_system_match_the_energy),
     };
     return cmocka_run_group_tests_name("implicit_f64", tests, NULL, NULL);
 }
