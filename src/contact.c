@@ -299,16 +299,20 @@ drape_real drape_contact_release_target(drape_real thickness, drape_real start_d
     return reached < thickness ? reached : thickness;
 }
 
-void drape_contact_calm(surface* s, double start_kinetic)
+double drape_contact_release_allowance(const surface* s)
 {
-    double mass = 0, kinetic = 0;
-    for (int32_t i = 0; i < s->count; ++i) {
-        const double m = 1 / (double)s->inv_mass[i];
-        mass += m;
-        kinetic += 0.5 * m * (double)(s->vx[i] * s->vx[i] + s->vy[i] * s->vy[i] + s->vz[i] * s->vz[i]);
-    }
-    const double cap = start_kinetic + 0.5 * mass * CONTACT_RELEASE_SPEED * CONTACT_RELEASE_SPEED;
-    if (!(kinetic > cap)) return;
+    double mass = 0;
+    for (int32_t i = 0; i < s->count; ++i) mass += 1 / (double)s->inv_mass[i];
+    return 0.5 * mass * CONTACT_RELEASE_SPEED * CONTACT_RELEASE_SPEED;
+}
+
+double drape_contact_calm(surface* s, double start_kinetic)
+{
+    double kinetic = 0;
+    for (int32_t i = 0; i < s->count; ++i)
+        kinetic += 0.5 / (double)s->inv_mass[i] * (double)(s->vx[i] * s->vx[i] + s->vy[i] * s->vy[i] + s->vz[i] * s->vz[i]);
+    const double allowance = drape_contact_release_allowance(s), cap = start_kinetic + allowance;
+    if (!(kinetic > cap)) return allowance;
     const drape_real scale = (drape_real)sqrt(cap / kinetic);
     const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET && s->verlet_started;
     for (int32_t i = 0; i < s->count; ++i) {
@@ -321,6 +325,7 @@ void drape_contact_calm(surface* s, double start_kinetic)
             s->wz[i] *= scale;
         }
     }
+    return allowance;
 }
 
 drape_real drape_contact_distance(const contact_shape* sh, const drape_real x[3], drape_real normal[3])
@@ -415,7 +420,19 @@ static void coulomb_filter(surface* s, int32_t i, drape_real x[3], const contact
 }
 
 /* Node i against one shape; returns the work bound it adds. */
-static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape_real h, int verlet)
+/* Where a node that began the step inside the collider is taken to at this substep's end: from
+ * its distance at the step's start (the guard's backup, against the collider's pose then) out at
+ * CONTACT_RELEASE_SPEED over the time elapsed since; thickness for a node that began outside. */
+static drape_real release_target(const surface* s, int32_t i, const contact_shape* step_start, drape_real elapsed)
+{
+    const drape_real b[3] = {s->backup[0][i], s->backup[1][i], s->backup[2][i]};
+    drape_real n[3];
+    const drape_real d = distance_to(step_start, b, n);
+    return d < 0 ? drape_contact_release_target(step_start->thickness, d, elapsed) : step_start->thickness;
+}
+
+static double contact_node(surface* s, int32_t i, const contact_shape* sh, const contact_shape* step_start,
+                           drape_real h, drape_real elapsed, int verlet)
 {
     drape_real x[3] = {s->x[i], s->y[i], s->z[i]}, n[3];
     drape_real d = distance_to(sh, x, n);
@@ -455,7 +472,8 @@ static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape
                 for (int a = 0; a < 3; ++a) x[a] += depth * ne[a];
             d = distance_to(sh, x, n);
         } else {
-            inside = drape_contact_release_target(thick, d0, h);
+            /* Inside at both ends of the substep: it may have begun the step inside. */
+            inside = release_target(s, i, step_start, elapsed);
         }
     }
     const drape_real v[3] = {s->vx[i], s->vy[i], s->vz[i]};
@@ -505,7 +523,13 @@ double drape_contact_apply(const struct drape_world* world, surface* s, int32_t 
         /* Only nodes within thickness at the substep's end are touched (the swept test starts
          * from those), so the bound at the end is the whole broad phase. */
         if (!drape_contact_box_may_touch(&sh, lo, hi, sh.thickness)) continue;
-        for (int32_t i = first; i < last; ++i) work += contact_node(s, i, &sh, substep->h, verlet);
+        contact_shape step_start;
+        shape_at(s, c, 0, 0, &step_start);
+        /* The time since the step's start; 0 for the pass after the step (self-collision's), which
+         * takes no node past where it began. */
+        const drape_real elapsed =
+            substep->alpha1 > substep->alpha0 ? (drape_real)(substep->alpha1 / (substep->alpha1 - substep->alpha0)) * substep->h : 0;
+        for (int32_t i = first; i < last; ++i) work += contact_node(s, i, &sh, &step_start, substep->h, elapsed, verlet);
     }
     return work;
 }
@@ -569,7 +593,14 @@ drape_real drape_contact_depth(const contact_set* set, const drape_real x[3], co
         drape_real n[3], n0[3];
         const drape_real d = distance_to(&set->shape[j], x, n), thick = set->shape[j].thickness;
         if (!(d < thick)) continue;
-        const drape_real d0 = start ? distance_to(&set->shape[j], start, n0) : thick;
+        drape_real d0 = thick;
+        if (start) {
+            /* The start seen from the collider at the substep's end: a moving collider carries it. */
+            drape_real carried[3] = {start[0], start[1], start[2]}, u[3];
+            drape_contact_velocity(&set->shape[j], start, u);
+            for (int a = 0; a < 3; ++a) carried[a] += u[a] * h;
+            d0 = distance_to(&set->shape[j], carried, n0);
+        }
         const drape_real depth = (d0 < 0 ? drape_contact_release_target(thick, d0, h) : thick) - d;
         if (depth > deepest) {
             deepest = depth;

@@ -77,8 +77,9 @@ void drape_contact_gather(const struct drape_world* world, const surface* s, con
 
 /// How far the point x lies inside thickness of the set's deepest collider (thickness - distance,
 /// > 0 within), that collider's index in the set and its outward normal there; 0 (and index -1)
-/// when x keeps thickness from them all. With start (the point at the substep's start) inside a
-/// collider, that collider's thickness is drape_contact_release_target's instead.
+/// when x keeps thickness from them all. With start (the point at the substep's start, carried by
+/// the collider's motion over h) inside a collider, that collider's thickness is
+/// drape_contact_release_target's instead.
 drape_real drape_contact_depth(const contact_set* set, const drape_real x[3], const drape_real* start, drape_real h,
                                int32_t* index, drape_real normal[3]);
 
@@ -98,9 +99,12 @@ void drape_contact_shape_at(const surface* s, const collider* c, const contact_s
 /// (Verlet's half-step velocity when verlet is set).
 void drape_contact_start(const surface* s, int32_t i, const contact_shape* sh, drape_real h, int verlet, drape_real start[3]);
 
+/// The kinetic energy of the whole of s at CONTACT_RELEASE_SPEED: what a release may put in.
+double drape_contact_release_allowance(const surface* s);
+
 /// Scales s's velocities down, if need be, to a kinetic energy of at most start_kinetic plus that
-/// of the whole surface at CONTACT_RELEASE_SPEED.
-void drape_contact_calm(surface* s, double start_kinetic);
+/// of the whole surface at CONTACT_RELEASE_SPEED; returns that allowance (the second term).
+double drape_contact_calm(surface* s, double start_kinetic);
 
 /// Signed distance from x to the shape's surface (negative inside) and its outward normal there.
 drape_real drape_contact_distance(const contact_shape* sh, const drape_real x[3], drape_real normal[3]);

@@ -508,6 +508,20 @@ drape_result drape_integrator_step(drape_world* world, surface* s, drape_real dt
         if (s->pins_moving) drape_effects_clear_pin_work(world, s);
         budget.internal = run_substeps(world, s, effects, flags, dt, substeps, parallel, attempt == 0 && !keep_first,
                                        &budget.kinetic, &budget.custom);
+        if ((effects & EFFECT_CONTACT) && surface_nodes_inside(s) > 0) {
+            /* Nodes taken out of a collider they began the step inside (src/contact.h): the energy
+             * the release allows (the whole cloth at its speed) is the guard's to allow too. The
+             * solved schemes are calmed to it before the check (the guard's sums taken again), so
+             * that the strain the release stores does not go into motion; an explicit step is
+             * checked as it is and calmed after, since past its stable limit its energy grows
+             * geometrically and a calm first would hide that from the guard. */
+            if (solved) {
+                budget.custom += drape_contact_calm(s, budget.kinetic);
+                for (int32_t b = 0; b < s->band_count; ++b) drape_guard_sum_band(s, b, 1, flags & MODEL_WIDE);
+            } else {
+                budget.custom += drape_contact_release_allowance(s);
+            }
+        }
         budget.pins = s->pins_moving ? drape_effects_pin_work(world, s, 1 / dt) : 0;
         budget.tethers = 0;
         if ((effects & EFFECT_TETHERS) && s->tethered_nodes > 0)
