@@ -36,6 +36,9 @@
 #define DRAPE_CENTRED_METRIC_AT_NODES 0 /* 1: the construction with the metric at the nodes, for measurements */
 #endif
 
+/* The interior of a row runs in chunks of this many nodes: a multiple of the widest vector. */
+#define CENTRED_CHUNK 8
+
 #if defined(__GNUC__) && !defined(__clang__)
 #define XYZ _Pragma("GCC unroll 3")
 #else
@@ -134,7 +137,7 @@ static DRAPE_HELPER_INLINE int centred_normal(const drape_real* t1, const drape_
 /* The node kernel: every slot of node [k, l] and its energy (edges and cell it owns, its curvature). */
 static DRAPE_ALWAYS_INLINE drape_real centred_node(surface* s, const centred_slots* o, const drape_real* const r[3], int32_t k,
                                                    int32_t l, drape_real c2p, drape_real c2m, uint32_t flags, int coupled, int inner,
-                                                   int32_t* degenerate)
+                                                   int32_t count_from, int32_t* degenerate)
 {
     const int32_t m = s->m, n = s->n, i = k + m * l;
     const surface_coefficients* co = &s->coefficients;
@@ -203,7 +206,7 @@ static DRAPE_ALWAYS_INLINE drape_real centred_node(surface* s, const centred_slo
     if (flags & (MODEL_CURVATURE | MODEL_NORMALS)) {
         drape_real normal[3], inv_length;
         const int ok = centred_normal(g.t1, g.t2, s->g0[0][i] * s->g0[2][i], normal, &inv_length);
-        *degenerate += !ok && (c1p + c1m) * (c2p + c2m) != 0;
+        *degenerate += !ok && (c1p + c1m) * (c2p + c2m) != 0 && k >= count_from;
         const drape_real on = ok ? 1 : 0;
         if (flags & MODEL_NORMALS) {
             s->nx[i] = normal[0];
@@ -299,15 +302,33 @@ static DRAPE_ALWAYS_INLINE double centred_rows(surface* s, int32_t row_begin, in
         int32_t row_degenerate = 0;
         drape_real c2p, c2m;
         tangent_weights(l, s->n, s->boundary == DRAPE_BOUNDARY_ZEROED, s->inv_h2, &c2p, &c2m);
-        energy_row[0] = centred_node(s, &o, r, 0, l, c2p, c2m, flags, coupled, 0, &row_degenerate);
-        if (coupled) {
+        energy_row[0] = centred_node(s, &o, r, 0, l, c2p, c2m, flags, coupled, 0, 0, &row_degenerate);
+        if (m - 2 >= CENTRED_CHUNK) {
+            /* Whole chunks only, the last one moved back to end at m - 2: it recomputes nodes the
+             * one before computed, with the same operations and so the same values, instead of
+             * leaving a scalar remainder (on a 20-node row, 2 of the 18 interior nodes); only its
+             * degenerate count skips them. (The border nodes of several rows as one vector, with
+             * strided loads and stores, measured 2.5x slower than two scalar calls a row.) */
+            for (int32_t k0 = 1; k0 < m - 1; k0 += CENTRED_CHUNK) {
+                const int32_t start = k0 + CENTRED_CHUNK <= m - 1 ? k0 : m - 1 - CENTRED_CHUNK;
+                if (coupled) {
+                    DRAPE_SIMD_LOOP("omp simd reduction(+:row_degenerate)")
+                    for (int32_t q = 0; q < CENTRED_CHUNK; ++q)
+                        energy_row[start + q] = centred_node(s, &o, r, start + q, l, c2p, c2m, flags, 1, 1, k0, &row_degenerate);
+                } else {
+                    DRAPE_SIMD_LOOP("omp simd reduction(+:row_degenerate)")
+                    for (int32_t q = 0; q < CENTRED_CHUNK; ++q)
+                        energy_row[start + q] = centred_node(s, &o, r, start + q, l, c2p, c2m, flags, 0, 1, k0, &row_degenerate);
+                }
+            }
+        } else if (coupled) {
             DRAPE_SIMD_LOOP("omp simd reduction(+:row_degenerate)")
-            for (int32_t k = 1; k < m - 1; ++k) energy_row[k] = centred_node(s, &o, r, k, l, c2p, c2m, flags, 1, 1, &row_degenerate);
+            for (int32_t k = 1; k < m - 1; ++k) energy_row[k] = centred_node(s, &o, r, k, l, c2p, c2m, flags, 1, 1, 0, &row_degenerate);
         } else {
             DRAPE_SIMD_LOOP("omp simd reduction(+:row_degenerate)")
-            for (int32_t k = 1; k < m - 1; ++k) energy_row[k] = centred_node(s, &o, r, k, l, c2p, c2m, flags, 0, 1, &row_degenerate);
+            for (int32_t k = 1; k < m - 1; ++k) energy_row[k] = centred_node(s, &o, r, k, l, c2p, c2m, flags, 0, 1, 0, &row_degenerate);
         }
-        energy_row[m - 1] = centred_node(s, &o, r, m - 1, l, c2p, c2m, flags, coupled, 0, &row_degenerate);
+        energy_row[m - 1] = centred_node(s, &o, r, m - 1, l, c2p, c2m, flags, coupled, 0, 0, &row_degenerate);
         *degenerate += row_degenerate;
         if (flags & MODEL_ENERGY)
             for (int32_t k = 0; k < m; ++k) energy += (double)energy_row[k];
