@@ -398,63 +398,66 @@ static DRAPE_ALWAYS_INLINE void centred_gather_body(surface* s, int32_t row_begi
     centred_slots o;
     slots_of(s, &o);
     drape_real* const force[3] = {s->fx, s->fy, s->fz};
-    drape_real* restrict acc = scratch;
+    drape_real* restrict xm = scratch;
     drape_real* restrict t = scratch + m;
-    drape_real* restrict x = scratch + 2 * m;
+    drape_real* restrict xp = scratch + 2 * m;
     /* The edges along l between rows j - 1 and j, per component: row j - 1's "above", kept. */
     drape_real* const below[3] = {scratch + 3 * m, scratch + 4 * m, scratch + 5 * m};
+    drape_real* restrict above = scratch + 6 * m;
+    drape_real* zero = scratch + 7 * m;
+    for (int32_t k = 0; k < m; ++k) zero[k] = 0;
     for (int32_t j = row_begin; j < row_end; ++j) {
         for (int a = 0; a < 3; ++a) {
-            /* The edges along k of row j. */
+            /* The edges along k of row j, with the top edges of the cells below. */
             const drape_real* f1p = o.f1p[a] + m * j;
             const drape_real* f1m = o.f1m[a] + m * j;
-            DRAPE_SIMD_LOOP("omp simd")
-            for (int32_t k = 0; k < m - 1; ++k) t[k] = f1p[k] + f1m[k + 1];
             if (j >= 1) {
                 const drape_real* c1 = o.c1[a] + m * (j - 1);
                 DRAPE_SIMD_LOOP("omp simd")
-                for (int32_t k = 0; k < m - 1; ++k) t[k] += c1[k];
+                for (int32_t k = 0; k < m - 1; ++k) t[k] = (f1p[k] + f1m[k + 1]) + c1[k];
+            } else {
+                DRAPE_SIMD_LOOP("omp simd")
+                for (int32_t k = 0; k < m - 1; ++k) t[k] = f1p[k] + f1m[k + 1];
             }
             t[1] += f1m[0];
             t[0] -= f1m[0];
             t[m - 2] += f1p[m - 1];
             t[m - 3] -= f1p[m - 1];
-            acc[0] = -t[0];
-            DRAPE_SIMD_LOOP("omp simd")
-            for (int32_t k = 1; k < m - 1; ++k) acc[k] = t[k - 1] - t[k];
-            acc[m - 1] = t[m - 2];
             /* The edges along l below and above. */
-            if (j >= 1) {
-                drape_real* restrict b = below[a];
-                if (j == row_begin) column_edges(s, &o, a, j - 1, b);
-                DRAPE_SIMD_LOOP("omp simd")
-                for (int32_t k = 0; k < m; ++k) acc[k] += b[k];
-            }
+            drape_real* b = below[a];
+            if (j >= 1 && j == row_begin) column_edges(s, &o, a, j - 1, b);
+            const drape_real* bl = j >= 1 ? b : zero;
+            const drape_real* ab = zero;
             if (j <= n - 2) {
-                drape_real* restrict b = below[a];
-                column_edges(s, &o, a, j, b);
-                DRAPE_SIMD_LOOP("omp simd")
-                for (int32_t k = 0; k < m; ++k) acc[k] -= b[k];
+                column_edges(s, &o, a, j, above);
+                ab = above;
             }
             /* The twists centred on the rows below and above: node [k, j] is their corner
              * (k - c, j - R), of sign (k - c)(j - R). */
+            const drape_real* tm = zero;
+            const drape_real* tp = zero;
             if (j - 1 >= 1 && j - 1 <= n - 2) {
-                twist_centres(s, &o, a, j - 1, x);
-                acc[0] -= x[1];
-                DRAPE_SIMD_LOOP("omp simd")
-                for (int32_t k = 1; k < m - 1; ++k) acc[k] += x[k - 1] - x[k + 1];
-                acc[m - 1] += x[m - 2];
+                twist_centres(s, &o, a, j - 1, xm);
+                tm = xm;
             }
             if (j + 1 >= 1 && j + 1 <= n - 2) {
-                twist_centres(s, &o, a, j + 1, x);
-                acc[0] += x[1];
-                DRAPE_SIMD_LOOP("omp simd")
-                for (int32_t k = 1; k < m - 1; ++k) acc[k] += x[k + 1] - x[k - 1];
-                acc[m - 1] -= x[m - 2];
+                twist_centres(s, &o, a, j + 1, xp);
+                tp = xp;
             }
+            /* f = -(the adjoint of the differences), in one pass, in the order of the sums it
+             * replaced (one loop a term), so the same bits: the flag of test_centred_f64's Euler
+             * energy check is chaotic enough that a relative 1e-13 on the forces moves its drift
+             * from 0.3 % to 50 %. Row j's "above" becomes row j + 1's "below". */
             drape_real* out = force[a] + m * j;
+            out[0] = -((((-t[0] + bl[0]) - ab[0]) - tm[1]) + tp[1]);
             DRAPE_SIMD_LOOP("omp simd")
-            for (int32_t k = 0; k < m; ++k) out[k] = -acc[k];
+            for (int32_t k = 1; k < m - 1; ++k) {
+                out[k] = -(((((t[k - 1] - t[k]) + bl[k]) - ab[k]) + (tm[k - 1] - tm[k + 1])) + (tp[k + 1] - tp[k - 1]));
+                b[k] = ab[k];
+            }
+            out[m - 1] = -((((t[m - 2] + bl[m - 1]) - ab[m - 1]) + tm[m - 2]) - tp[m - 2]);
+            b[0] = ab[0];
+            b[m - 1] = ab[m - 1];
         }
     }
 }
