@@ -39,7 +39,7 @@ static double contact_edge(surface* s, int32_t a, int32_t b, const contact_shape
     if (da + db - pa - pb - (la > lb ? la : lb) >= 0) return 0;
     const drape_real path = pa > pb ? pa : pb;
     int32_t stages = 1;
-    if (path > size) stages = path >= size * CONTACT_EDGE_STAGES ? CONTACT_EDGE_STAGES : (int32_t)ceil(path / size);
+    if (path > size) stages = path >= size * CONTACT_EDGE_STAGES ? CONTACT_EDGE_STAGES : (int32_t)ceil((double)path / (double)size);
     /* The first stage with the edge inside the shape; the nearest point one stage before. */
     drape_real t = 0, before_t = 0, before_d = 0, before_n[3] = {0, 0, 0};
     int32_t entered = -1;
