@@ -590,13 +590,13 @@ drape_real drape_contact_depth(const contact_set* set, const drape_real x[3], co
     drape_real deepest = 0;
     *index = -1;
     for (int32_t j = 0; j < set->count; ++j) {
-        drape_real n[3], n0[3];
+        drape_real n[3];
         const drape_real d = distance_to(&set->shape[j], x, n), thick = set->shape[j].thickness;
         if (!(d < thick)) continue;
         drape_real d0 = thick;
         if (start) {
             /* The start seen from the collider at the substep's end: a moving collider carries it. */
-            drape_real carried[3] = {start[0], start[1], start[2]}, u[3];
+            drape_real carried[3] = {start[0], start[1], start[2]}, u[3], n0[3];
             drape_contact_velocity(&set->shape[j], start, u);
             for (int a = 0; a < 3; ++a) carried[a] += u[a] * h;
             d0 = distance_to(&set->shape[j], carried, n0);

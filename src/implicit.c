@@ -1855,6 +1855,18 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             project_velocities(s, lv, v, frame, gained, h);
         }
     }
+    /* What moving colliders may have given the nodes they held within the solve (the guard's budget,
+     * src/stability.h): as for the projection (src/contact.c), 2 m |u| (|v_n| + |u|) a node. */
+    st->contact_work = 0;
+    if (lv->contacting)
+        for (int32_t i = 0; i < s->count; ++i) {
+            if (lv->free[i] == 0 || (lv->contact_k[i] == 0 && lv->contact_grip[i] == 0)) continue;
+            const drape_real u[3] = {lv->contact_u[0][i], lv->contact_u[1][i], lv->contact_u[2][i]};
+            const double speed_u = sqrt((double)(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]));
+            if (!(speed_u > 0)) continue;
+            const double vn = sqrt((double)(st->vn[0][i] * st->vn[0][i] + st->vn[1][i] * st->vn[1][i] + st->vn[2][i] * st->vn[2][i]));
+            st->contact_work += 2 / (double)s->inv_mass[i] * speed_u * (vn + speed_u);
+        }
     st->history = 1;
     st->history_h = h;
     st->extrapolate = converged;

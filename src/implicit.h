@@ -63,6 +63,7 @@ typedef struct implicit_state {
     int32_t extrapolate;   ///< 1 after a converged substep: the next starts at constant acceleration
     contact_set contacts;  ///< the colliders the substep's solve holds as a potential (docs/colliders.md)
     contact_edge_set edges; ///< the grid edges it holds against thin colliders (src/contact_edges.h)
+    double contact_work;    ///< a bound of the kinetic energy moving colliders gave the free nodes within the last solve
     drape_real* edge_block; ///< per node: the edges' isotropic bound for the smoother's blocks
 } implicit_state;
 

@@ -326,6 +326,7 @@ static double run_substeps(drape_world* world, surface* s, uint32_t effects, uin
             work.contact.alpha1 = (double)(step + 1) / (double)substeps;
             work.contact.h = h;
             drape_implicit_finish(world, s, effects, flags, h, parallel, &work.contact);
+            *custom += s->implicit->contact_work;
             if (s->max_speed > 0) clamp_speed(s, h, 0, s->count);
             if (effects & EFFECT_CONTACT) {
                 /* The solve held contact as a potential (src/implicit.c); the hook after it, as for
