@@ -2,6 +2,7 @@
 #include "contact.h"
 
 #include "rotation.h"
+#include "scheme.h"
 #include "vectorize.h"
 #include "world.h"
 
@@ -301,7 +302,7 @@ static void coulomb_filter(surface* s, int32_t i, drape_real x[3], const contact
     s->vx[i] += dv[0];
     s->vy[i] += dv[1];
     s->vz[i] += dv[2];
-    if (s->integrator == DRAPE_INTEGRATOR_VERLET) {
+    if (surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY)) {
         s->wx[i] += dv[0];
         s->wy[i] += dv[1];
         s->wz[i] += dv[2];
@@ -309,7 +310,7 @@ static void coulomb_filter(surface* s, int32_t i, drape_real x[3], const contact
 }
 
 /* Node i against one shape; returns the work bound it adds. */
-static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape_real h, int verlet)
+static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape_real h, int half_step)
 {
     drape_real x[3] = {s->x[i], s->y[i], s->z[i]}, n[3];
     drape_real d = distance_to(sh, x, n);
@@ -318,7 +319,7 @@ static double contact_node(surface* s, int32_t i, const contact_shape* sh, drape
      * collider is longer than its distance (it may have crossed it), needs more. */
     if (!(d < thick) && (sh->shape == DRAPE_COLLIDER_PLANE || !sh->moving)) return 0;
     /* The node's start of the substep, seen from the collider at its end (swept test). */
-    const drape_real* moved[3] = {verlet ? s->wx : s->vx, verlet ? s->wy : s->vy, verlet ? s->wz : s->vz};
+    const drape_real* moved[3] = {half_step ? s->wx : s->vx, half_step ? s->wy : s->vy, half_step ? s->wz : s->vz};
     drape_real start[3];
     for (int a = 0; a < 3; ++a) start[a] = x[a] - moved[a][i] * h;
     if (sh->turning) {
@@ -395,7 +396,7 @@ double drape_contact_apply(const struct drape_world* world, surface* s, int32_t 
     range_of(s->x, first, last, &lo[0], &hi[0]);
     range_of(s->y, first, last, &lo[1], &hi[1]);
     range_of(s->z, first, last, &lo[2], &hi[2]);
-    const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET;
+    const int half_step = surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY);
     double work = 0;
     for (uint32_t j = 0; j < store->capacity; ++j) {
         const collider* c = &store->slots[j];
@@ -405,7 +406,7 @@ double drape_contact_apply(const struct drape_world* world, surface* s, int32_t 
         /* Only nodes within thickness at the substep's end are touched (the swept test starts
          * from those), so the bound at the end is the whole broad phase. */
         if (!box_may_touch(&sh, lo, hi, sh.thickness)) continue;
-        for (int32_t i = first; i < last; ++i) work += contact_node(s, i, &sh, substep->h, verlet);
+        for (int32_t i = first; i < last; ++i) work += contact_node(s, i, &sh, substep->h, half_step);
     }
     return work;
 }

@@ -2,6 +2,7 @@
  * "Other forces", "Constraints"); the records themselves belong to constraints.c. */
 #include "effects.h"
 
+#include "scheme.h"
 #include "vectorize.h"
 
 #include <math.h>
@@ -179,7 +180,7 @@ double drape_effects_pin_work(const drape_world* world, const surface* s, drape_
             held[a] += (double)(v[c->node] - s->backup[3 + a][c->node]) / (double)s->inv_mass[c->node];
         }
     }
-    if (!(fastest2 > 0) || s->integrator != DRAPE_INTEGRATOR_IMPLICIT) return work;
+    if (!(fastest2 > 0) || !surface_scheme_has(s, SCHEME_PINS_AHEAD)) return work;
     /* Backward Euler moves the held nodes to their end of the substep before the solve, and the
      * force they feel at its end is all the sums above see: a stiff cloth yanked as one ends the
      * step moving along with its edges near the pins barely stretched (the jumping cape: 0.02 J of

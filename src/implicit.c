@@ -28,11 +28,11 @@
  * its own, so its end is held to its start (drape_implicit_finish). */
 #include "implicit.h"
 
+#include "bands.h"
 #include "constraints.h"
 #include "effects.h"
 #include "geometry.h"
 #include "geometry_centred.h"
-#include "integrators.h"
 #include "log.h"
 #include "model.h"
 #include "stability.h"
@@ -854,67 +854,15 @@ static void mark_held(const drape_world* world, const surface* s, uint32_t effec
         if (drape_constraint_active(c, s->iteration)) lv->free[c->node] = 0;
 }
 
-/* ---- the force passes, over the row bands ---- */
+/* ---- the force passes, over the row bands (src/bands.h) ---- */
 
-typedef struct implicit_work {
-    drape_world* world;
-    surface* s;
-    uint32_t effects, flags;
-    int save;
-} implicit_work;
-
-static void band_rows(const surface* s, int32_t b, int32_t* r0, int32_t* r1)
-{
-    *r0 = b * SURFACE_BAND_ROWS;
-    *r1 = *r0 + SURFACE_BAND_ROWS < s->n ? *r0 + SURFACE_BAND_ROWS : s->n;
-}
-
-static void stress_task(int32_t begin, int32_t end, uint32_t worker, void* context)
-{
-    (void)worker;
-    implicit_work* work = (implicit_work*)context;
-    surface* s = work->s;
-    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= s->band_count);
-    for (int32_t b = begin; b < end; ++b) {
-        if (work->save) {
-            drape_guard_save_band(s, b);
-            drape_guard_sum_band(s, b, 0, work->flags & MODEL_WIDE);
-        }
-        int32_t r0, r1, degenerate = 0;
-        band_rows(s, b, &r0, &r1);
-        s->band_energy[b] = drape_model_stress_rows(s, r0, r1, work->flags, &degenerate, s->band_scratch + 9 * s->m * b);
-        s->band_degenerate[b] = degenerate;
-    }
-}
-
-static void gather_task(int32_t begin, int32_t end, uint32_t worker, void* context)
-{
-    (void)worker;
-    implicit_work* work = (implicit_work*)context;
-    surface* s = work->s;
-    DRAPE_ASSERT(begin >= 0 && begin <= end && end <= s->band_count);
-    for (int32_t b = begin; b < end; ++b) {
-        int32_t r0, r1;
-        band_rows(s, b, &r0, &r1);
-        drape_model_gather_rows(s, r0, r1, work->flags, s->band_scratch + 9 * s->m * b);
-    }
-}
+typedef bands_pass implicit_work;
 
 /* Stress pass at the positions in x, y, z: the internal energy, summed in band order. */
 static double stress_pass(implicit_work* work, int parallel, uint32_t flags)
 {
-    surface* s = work->s;
     work->flags = flags | MODEL_ENERGY;
-    drape_integrator_run_bands(work->world, s, parallel, stress_task, work);
-    double energy = 0;
-    int32_t degenerate = 0;
-    for (int32_t b = 0; b < s->band_count; ++b) {
-        energy += s->band_energy[b];
-        degenerate += s->band_degenerate[b];
-    }
-    if (flags & (MODEL_CURVATURE | MODEL_NORMALS)) s->degenerate_nodes = degenerate;
-    work->save = 0;
-    return energy;
+    return drape_bands_stress(work, parallel);
 }
 
 /* ---- tethers ---- */
@@ -1112,20 +1060,17 @@ static void implicit_debug(double potential, double trial, double slope, drape_r
 #define implicit_debug(a, b, c, d, e, f) ((void)0)
 #endif
 
-double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel,
-                            int save, double* kinetic)
+void drape_implicit_begin(const scheme_substep* sub)
 {
+    const drape_world* world = sub->world;
+    surface* s = sub->s;
+    const uint32_t effects = sub->effects;
     implicit_state* st = s->implicit;
-    implicit_work work;
-    work.world = world;
-    work.s = s;
-    work.effects = effects;
-    work.save = save;
-    /* The normals of the state at t: the fluid's, fixed for the step. */
-    st->wide = flags & MODEL_WIDE;
-    const double internal = stress_pass(&work, parallel, flags);
-    st->internal_start = internal;
-    if (save) *kinetic = drape_guard_kinetic(s);
+    DRAPE_ASSERT(st != NULL);
+    /* The stress pass of the state at t ran just before (src/step.c): its normals, the fluid's,
+     * stay fixed for the step. */
+    st->wide = sub->flags & MODEL_WIDE;
+    st->internal_start = sub->internal;
     const size_t bytes = sizeof(drape_real) * (size_t)s->count;
     /* The state at the start of this substep (the guard's backup holds the step's start). */
     memcpy(st->xn[0], s->x, bytes);
@@ -1144,8 +1089,6 @@ double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, ui
         memcpy(st->fext[a], force[a], bytes);
         memset(force[a], 0, bytes);
     }
-    (void)h;
-    return internal;
 }
 
 /* Sums over the nodes run in SUM_LANES fixed lanes (node i in lane i % SUM_LANES), added up in a
@@ -1437,7 +1380,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
     implicit_work work;
     work.world = world;
     work.s = s;
-    work.effects = effects;
+    work.fields = 0; /* the incremental potential holds gravity, damping and the fluid */
     work.flags = pass_flags | MODEL_ENERGY;
     work.save = 0;
     const size_t bytes = sizeof(drape_real) * (size_t)s->count;
@@ -1469,7 +1412,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
                 for (int a = 0; a < 3; ++a) frame[a] += x[a][i] - st->xn[a][i];
             }
         for (int a = 0; a < 3; ++a) frame[a] = held > 0 ? frame[a] / ((drape_real)held * h) : 0;
-        drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+        drape_bands_gather(&work, parallel);
         const drape_real* const f[3] = {s->fx, s->fy, s->fz};
         for (int32_t i = 0; i < s->count; ++i)
             if (lv->free[i] == 0)
@@ -1519,7 +1462,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
             lanes_add(lane, node, first, count);
         }
     const double scale = lanes_total(lane);
-    drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+    drape_bands_gather(&work, parallel);
     gradient(world, s, effects, h);
     double potential = energy + potential_rest(world, s, effects, h);
     int32_t newton = 0, cg_total = 0, converged = 0, stress_current = 1;
@@ -1588,7 +1531,7 @@ void drape_implicit_finish(drape_world* world, surface* s, uint32_t effects, uin
         /* The forces at the iterate: for the next Newton step's gradient, and at the last one for
          * a moving pin's work (src/effects.c), which reads them after the step. */
         if (newton == s->newton_iterations && !s->pins_moving) break;
-        drape_integrator_run_bands(world, s, parallel, gather_task, &work);
+        drape_bands_gather(&work, parallel);
         if (newton == s->newton_iterations) break;
         gradient(world, s, effects, h);
         potential = trial_energy + trial_rest;
@@ -1689,3 +1632,32 @@ void drape_implicit_block_inverses(surface* s, uint32_t effects, drape_real* con
     level_blocks(lv, &s->coefficients, (effects & EFFECT_CURVATURE) != 0, 1);
     for (int e = 0; e < 6; ++e) memcpy(out[e], lv->inv_block[e], sizeof(drape_real) * (size_t)s->count);
 }
+
+/* ---- the scheme (src/scheme.h) ---- */
+
+/* One Newton step leaves tethered nodes past their limits, and the projection after the solve
+ * lifts them back against their neighbours: the hanging square gained half its gravity swing in
+ * 2 s that way, beyond what the step's energy check can take back (docs/implicit.md). */
+static drape_message implicit_def_problem(const drape_surface_def* def)
+{
+    return def->tethers && def->newton_iterations < 2 ? DRAPE_MESSAGE_TETHERS_NEWTON : DRAPE_MESSAGE_NONE;
+}
+
+static void implicit_advance(const scheme_substep* sub)
+{
+    drape_implicit_finish(sub->world, sub->s, sub->effects, sub->flags, sub->h, sub->parallel, &sub->contact);
+}
+
+const drape_scheme drape_scheme_implicit = {
+    .traits = SCHEME_SOLVE_OWNS_VELOCITY | SCHEME_PINS_AHEAD | SCHEME_ENERGY_EACH_SUBSTEP,
+    /* Backward Euler damps and shortens motion past recognition over longer substeps. */
+    .longest_substep = (drape_real)0.1,
+    .bytes = drape_implicit_bytes,
+    .bytes_fixed = drape_implicit_bytes_fixed,
+    .bytes_per_node = drape_implicit_bytes_per_node,
+    .layout = drape_implicit_layout,
+    .init = drape_implicit_init,
+    .def_problem = implicit_def_problem,
+    .begin = drape_implicit_begin,
+    .advance = implicit_advance,
+};

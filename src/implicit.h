@@ -5,8 +5,7 @@
 #ifndef DRAPE_IMPLICIT_H
 #define DRAPE_IMPLICIT_H
 
-#include "contact.h"
-#include "world.h"
+#include "scheme.h"
 
 /// Most grid levels of the multigrid hierarchy (a 65536-node side needs 16).
 #define IMPLICIT_MAX_LEVELS 17
@@ -67,11 +66,10 @@ size_t drape_implicit_layout(surface* s, unsigned char* cursor);
 /// Fills the levels' spacings and edge weights once the surface's spacing is known.
 void drape_implicit_init(surface* s);
 
-/// First half of a substep of h: the state at t (kept for the guard when save is set, its kinetic
-/// energy into *kinetic), its internal energy (returned) and normals, the constant external
-/// forces; leaves fx, fy, fz zero for a custom effect's forces phase.
-double drape_implicit_begin(drape_world* world, surface* s, uint32_t effects, uint32_t flags, drape_real h, int parallel,
-                            int save, double* kinetic);
+/// First half of a substep, after the stress pass of the state at t (its internal energy in
+/// sub->internal, its normals): keeps that state and the constant external forces; leaves fx, fy,
+/// fz zero for a custom effect's forces phase.
+void drape_implicit_begin(const scheme_substep* sub);
 
 /// Second half: Newton on the incremental potential, then v = (x - x(t)) / h. Records the Newton
 /// and CG iterations and residuals; counts and logs a step that did not reach newton_tolerance.

@@ -6,6 +6,7 @@
 #include "contact.h"
 #include "geometry.h"
 #include "log.h"
+#include "scheme.h"
 
 #include <math.h>
 #include <string.h>
@@ -866,7 +867,7 @@ void drape_self_collision_step(const drape_world* world, surface* s, int final)
     P.z0 = s->backup[2];
     P.distance = s->self_distance;
     P.friction = s->material.friction;
-    P.verlet = s->integrator == DRAPE_INTEGRATOR_VERLET && s->verlet_started;
+    P.verlet = surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY) && s->verlet_started;
     s->self_contacts = 0;
     s->self_rollbacks = 0;
     node_weights(world, s);

@@ -35,7 +35,7 @@
  *
  * Integrators. It changes positions and velocities (and Verlet's half-step velocity with them)
  * between substeps and after the step, so every scheme runs it the same way, the implicit one
- * included (src/integrators.c: after its solve, contact, pins and tethers of a substep, as for the
+ * included (src/step.c: after its solve, contact, pins and tethers of a substep, as for the
  * explicit schemes). A step with no pass between its substeps (one substep of a frame, as the
  * implicit and semi-implicit schemes take) whose nodes moved farther than half the distance runs
  * the final proximity in stages along the step's straight path (at most SELF_STAGES).

@@ -24,6 +24,7 @@
 
 #include "geometry_centred.h"
 #include "log.h"
+#include "scheme.h"
 
 #include <string.h>
 
@@ -316,3 +317,13 @@ void drape_semi_implicit_update(const drape_world* world, surface* s, uint32_t e
             pos[a][i] += h * vel[a][i];
         }
 }
+
+static void semi_implicit_advance(const scheme_substep* sub)
+{
+    drape_semi_implicit_update(sub->world, sub->s, sub->effects, sub->h);
+}
+
+const drape_scheme drape_scheme_semi_implicit = {
+    .traits = SCHEME_FORCES_AT_T,
+    .advance = semi_implicit_advance,
+};

@@ -27,8 +27,10 @@
  * elastic energy the later substeps turn into motion; one substep later a blow-up has not grown. */
 #include "stability.h"
 
+#include "bands.h"
 #include "geometry.h"
 #include "geometry_centred.h"
+#include "scheme.h"
 #include "vectorize.h"
 
 #include <string.h>
@@ -167,21 +169,21 @@ double drape_stable_time_step(const drape_world* world, surface* s)
 
 /* ---- the guard ---- */
 
-/* The state a rejected step restores: positions and velocities, and Verlet's half-step
- * velocities (Euler has none). */
+/* The state a rejected step restores: positions and velocities, and the half-step velocities
+ * of a scheme that keeps them (Verlet). */
 static int guard_arrays(surface* s, drape_real* out[9])
 {
     drape_real* list[9] = {s->x, s->y, s->z, s->vx, s->vy, s->vz, s->wx, s->wy, s->wz};
     memcpy(out, list, sizeof list);
-    return s->integrator == DRAPE_INTEGRATOR_VERLET ? 9 : 6;
+    return surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY) ? 9 : 6;
 }
 
 void drape_guard_save_band(surface* s, int32_t band)
 {
     drape_real* arrays[9];
     const int count = guard_arrays(s, arrays);
-    const int32_t first = band * SURFACE_BAND_ROWS * s->m;
-    const int32_t last = first + SURFACE_BAND_ROWS * s->m < s->count ? first + SURFACE_BAND_ROWS * s->m : s->count;
+    const band_range r = band_range_of(s, band);
+    const int32_t first = r.first, last = r.last;
     for (int a = 0; a < count; ++a)
         memcpy(s->backup[a] + first, arrays[a] + first, sizeof(drape_real) * (size_t)(last - first));
     if (band == 0) s->backup_verlet_started = s->verlet_started;
@@ -228,8 +230,8 @@ static DRAPE_ALWAYS_INLINE void guard_add_node(const guard_view* v, int32_t i, i
  * scratch (free between steps) and summed over the bands in order by guard_totals. */
 static DRAPE_ALWAYS_INLINE void sum_band_body(surface* s, int32_t band, int against_backup)
 {
-    const int32_t first = band * SURFACE_BAND_ROWS * s->m;
-    const int32_t last = first + SURFACE_BAND_ROWS * s->m < s->count ? first + SURFACE_BAND_ROWS * s->m : s->count;
+    const band_range r = band_range_of(s, band);
+    const int32_t first = r.first, last = r.last;
     guard_view v;
     v.x = s->x;
     v.y = s->y;

@@ -6,6 +6,7 @@
 #include "constraints.h"
 #include "local_frame.h"
 #include "model.h"
+#include "scheme.h"
 #include "stability.h"
 #include "world.h"
 
@@ -116,9 +117,8 @@ static drape_message surface_def_problem(const drape_surface_def* def)
         return DRAPE_MESSAGE_MATERIAL_CONTACT;
     if (def->boundary != DRAPE_BOUNDARY_INWARD && def->boundary != DRAPE_BOUNDARY_ZEROED)
         return DRAPE_MESSAGE_SURFACE_BOUNDARY;
-    if (def->integrator != DRAPE_INTEGRATOR_EULER && def->integrator != DRAPE_INTEGRATOR_VERLET &&
-        def->integrator != DRAPE_INTEGRATOR_SEMI_IMPLICIT && def->integrator != DRAPE_INTEGRATOR_IMPLICIT)
-        return DRAPE_MESSAGE_SURFACE_INTEGRATOR;
+    const drape_scheme* scheme = drape_scheme_of(def->integrator);
+    if (scheme == NULL) return DRAPE_MESSAGE_SURFACE_INTEGRATOR;
     if (!real_is_finite(def->solver_tolerance) || !(def->solver_tolerance > 0) || !(def->solver_tolerance < 1))
         return DRAPE_MESSAGE_SOLVER_TOLERANCE;
     if (def->solver_iterations < 1 || def->solver_iterations > 100000) return DRAPE_MESSAGE_SOLVER_ITERATIONS;
@@ -129,11 +129,8 @@ static drape_message surface_def_problem(const drape_surface_def* def)
         return DRAPE_MESSAGE_SUBSTEPS;
     if (def->max_substeps < 1 || def->max_substeps > 100000) return DRAPE_MESSAGE_MAX_SUBSTEPS;
     if (def->tethers != 0 && def->tethers != 1) return DRAPE_MESSAGE_SURFACE_TETHERS;
-    /* One Newton step leaves tethered nodes past their limits, and the projection after the solve
-     * lifts them back against their neighbours: the hanging square gained half its gravity swing
-     * in 2 s that way, beyond what the step's energy check can take back (docs/implicit.md). */
-    if (def->tethers && def->integrator == DRAPE_INTEGRATOR_IMPLICIT && def->newton_iterations < 2)
-        return DRAPE_MESSAGE_TETHERS_NEWTON;
+    const drape_message objection = scheme->def_problem ? scheme->def_problem(def) : DRAPE_MESSAGE_NONE;
+    if (objection != DRAPE_MESSAGE_NONE) return objection;
     if (def->self_collision != 0 && def->self_collision != 1) return DRAPE_MESSAGE_SELF_COLLISION;
     if (def->geometry != DRAPE_GEOMETRY_PAPER && def->geometry != DRAPE_GEOMETRY_CENTRED) return DRAPE_MESSAGE_SURFACE_GEOMETRY;
     if (!real_is_finite(def->strain_limit) || def->strain_limit < 0 || (def->strain_retry != 0 && def->strain_retry != 1))
@@ -187,6 +184,7 @@ drape_result drape_surface_create(drape_world* world, const drape_surface_def* d
     s->n = n;
     s->count = (int32_t)count;
     s->integrator = def->integrator; /* the layout depends on it */
+    s->scheme = drape_scheme_of(def->integrator); /* and on its scheme */
     s->tethers = def->tethers;       /* and on this */
     drape_layout_arrays(s);
     drape_layout_init(s, def);

@@ -85,6 +85,7 @@ typedef struct surface_self_scratch {
 typedef struct surface {
     int32_t m, n, count;
     int32_t boundary, integrator, substeps, max_substeps;
+    const struct drape_scheme* scheme; ///< the integrator's scheme (src/scheme.h): its traits and hooks
     int32_t geometry;        ///< DRAPE_GEOMETRY_PAPER or _CENTRED (src/geometry_centred.c)
     drape_real max_speed;    ///< 0: no clamp
     drape_real sleep_speed;  ///< 0: never sleeps
@@ -92,7 +93,7 @@ typedef struct surface {
     drape_effect_fn* effect;
     void* effect_user;
     uint32_t effects_own;    ///< effects the surface itself asks for (material, constraints)
-    int32_t verlet_started;  ///< 0 until the first Verlet step has set r(t - dt)
+    int32_t verlet_started;  ///< 0 until the first step of a half-step scheme (Verlet) has set w
     int64_t iteration;
     drape_real h1, h2, inv_h1, inv_h2;
     drape_material material;
@@ -182,8 +183,8 @@ static inline void surface_to_local(const surface* s, const drape_real world[3],
 /// Rows of one band of work. Fixed, so that the result never depends on the thread count.
 #define SURFACE_BAND_ROWS 16
 
-/// Bytes of the arrays and header of an m x n surface with this integrator (the implicit one adds
-/// its solver's arrays) and, with tethers, the tethers' arrays.
+/// Bytes of the arrays and header of an m x n surface with this integrator (its scheme may add
+/// arrays of its own: the implicit solver's) and, with tethers, the tethers' arrays.
 size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator, int32_t tethers);
 /// Upper bound of drape_layout_bytes over all shapes: fixed part + per node part times node count.
 size_t drape_layout_bytes_fixed(void);

@@ -2,8 +2,8 @@
  * The public drape_surface_* calls live in surface.c. */
 #include "surface.h"
 
-#include "implicit.h"
 #include "model.h"
+#include "scheme.h"
 #include "stability.h"
 #include "tethers.h"
 #include "world.h"
@@ -35,19 +35,22 @@ static int32_t band_count_of(int32_t n) { return (n + SURFACE_BAND_ROWS - 1) / S
 size_t drape_layout_bytes(int32_t m, int32_t n, int32_t integrator, int32_t tethers)
 {
     const int32_t count = m * n, bands = band_count_of(n);
+    const drape_scheme* scheme = drape_scheme_of(integrator);
     return memory_align(sizeof(surface)) + NODE_ARRAYS * node_array_bytes(count) + array_bytes(9 * m * bands) +
            3 * array_bytes(m) + 3 * array_bytes(n) + memory_align(sizeof(double) * (size_t)bands) +
            memory_align(sizeof(int32_t) * (size_t)bands) +
-           (integrator == DRAPE_INTEGRATOR_IMPLICIT ? drape_implicit_bytes(m, n) : 0) +
+           (scheme->bytes ? scheme->bytes(m, n) : 0) +
            (tethers ? drape_tethers_bytes(count, bands) : 0);
 }
 
-/* The bounds cover the implicit solver's and the tethers' arrays, which any surface of the world
- * may ask for. */
+/* The bounds cover every scheme's arrays (the implicit solver's) and the tethers', which any
+ * surface of the world may ask for. */
 size_t drape_layout_bytes_fixed(void)
 {
+    size_t scheme_fixed, scheme_per_node;
+    drape_scheme_bytes_bound(&scheme_fixed, &scheme_per_node);
     return memory_align(sizeof(surface)) + NODE_ARRAYS * NODE_ARRAY_SLACK + (ALL_ARRAYS - NODE_ARRAYS) * MEMORY_ALIGN +
-           2 * MEMORY_ALIGN + drape_implicit_bytes_fixed() + drape_tethers_bytes_fixed();
+           2 * MEMORY_ALIGN + scheme_fixed + drape_tethers_bytes_fixed();
 }
 
 /* With m, n >= 3 and B = ceil(n / 16) bands: 9 m B <= 9 m n / 16 + 9 m, 9 m + 3 m <= 4 m n,
@@ -55,7 +58,9 @@ size_t drape_layout_bytes_fixed(void)
  * everything and surface_bytes <= fixed + count * per_node for every shape. */
 size_t drape_layout_bytes_per_node(void)
 {
-    return sizeof(drape_real) * (NODE_ARRAYS + 7) + drape_implicit_bytes_per_node() + drape_tethers_bytes_per_node();
+    size_t scheme_fixed, scheme_per_node;
+    drape_scheme_bytes_bound(&scheme_fixed, &scheme_per_node);
+    return sizeof(drape_real) * (NODE_ARRAYS + 7) + scheme_per_node + drape_tethers_bytes_per_node();
 }
 
 void drape_layout_arrays(surface* s)
@@ -100,7 +105,7 @@ void drape_layout_arrays(surface* s)
     s->band_degenerate = (int32_t*)(void*)cursor;
     cursor += memory_align(sizeof(int32_t) * (size_t)s->band_count);
     s->implicit = NULL;
-    if (s->integrator == DRAPE_INTEGRATOR_IMPLICIT) cursor += drape_implicit_layout(s, cursor);
+    if (s->scheme->layout) cursor += s->scheme->layout(s, cursor);
     if (s->tethers) drape_tethers_layout(s, cursor);
 }
 
@@ -202,5 +207,5 @@ void drape_layout_init(surface* s, const drape_surface_def* def)
     memset(s->nz, 0, node);
     drape_model_rest_geometry(s);
     drape_layout_update_effects(s);
-    if (s->implicit) drape_implicit_init(s);
+    if (s->scheme->init) s->scheme->init(s);
 }

@@ -4,6 +4,7 @@
 
 #include "check.h"
 #include "memory.h"
+#include "scheme.h"
 
 #include <math.h>
 #include <string.h>
@@ -189,7 +190,8 @@ double drape_tethers_project(surface* s, int32_t first, int32_t last, drape_real
     const int32_t* anchor = s->tether_anchor;
     const drape_real* limit = s->tether_limit;
     const drape_real inv_h = 1 / h;
-    const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET, implicit = s->integrator == DRAPE_INTEGRATOR_IMPLICIT;
+    const int half_step = surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY);
+    const int solved_velocity = surface_scheme_has(s, SCHEME_SOLVE_OWNS_VELOCITY);
     for (int32_t i = first; i < last; ++i) {
         const int32_t a = anchor[i];
         if (a < 0) continue;
@@ -199,7 +201,7 @@ double drape_tethers_project(surface* s, int32_t first, int32_t last, drape_real
         /* Just inside the sphere (by a relative 1e-6), so that rounding does not leave it outside. */
         const drape_real scale = l * (drape_real)0.999999 / real_sqrt(d2);
         const drape_real px = s->x[a] + dx * scale, py = s->y[a] + dy * scale, pz = s->z[a] + dz * scale;
-        if (implicit) {
+        if (solved_velocity) {
             /* Backward Euler's velocity is the solve's: the node keeps it but for its speed away
              * from its anchor (a perfectly inelastic limit). Giving it the correction over h too, as
              * below, turned what a loose solve left past the limit into speed towards the anchor:
@@ -231,7 +233,7 @@ double drape_tethers_project(surface* s, int32_t first, int32_t last, drape_real
         s->vx[i] += cx;
         s->vy[i] += cy;
         s->vz[i] += cz;
-        if (verlet) {
+        if (half_step) {
             s->wx[i] += cx;
             s->wy[i] += cy;
             s->wz[i] += cz;

@@ -2,8 +2,8 @@
  * environment, the step, and the surface slots behind the handles. */
 #include "world.h"
 
-#include "integrators.h"
 #include "model.h"
+#include "step.h"
 #include "vectorize.h"
 
 #include <string.h>
@@ -365,7 +365,7 @@ static void step_small_surfaces(int32_t begin, int32_t end, uint32_t worker, voi
     DRAPE_ASSERT(begin >= 0 && begin <= end && (uint32_t)end <= work->world->def.surface_capacity);
     for (int32_t i = begin; i < end; ++i) {
         surface* s = work->world->slots[i].surface;
-        if (s && s->band_count < WORLD_PARALLEL_BANDS) s->last_result = drape_integrator_step(work->world, s, work->dt, 0);
+        if (s && s->band_count < WORLD_PARALLEL_BANDS) s->last_result = drape_step_surface(work->world, s, work->dt, 0);
     }
 }
 
@@ -394,7 +394,7 @@ drape_result drape_world_step(drape_world* world, drape_real dt)
         surface* s = world->slots[i].surface;
         if (!s) continue;
         DRAPE_ASSERT(s->band_count >= 1);
-        if (s->band_count >= WORLD_PARALLEL_BANDS) s->last_result = drape_integrator_step(world, s, dt, 1);
+        if (s->band_count >= WORLD_PARALLEL_BANDS) s->last_result = drape_step_surface(world, s, dt, 1);
         if (s->last_result != DRAPE_OK && result == DRAPE_OK) {
             result = s->last_result;
             failure = (drape_message)s->last_failure;
@@ -404,7 +404,7 @@ drape_result drape_world_step(drape_world* world, drape_real dt)
      * with the same poses (a surface that advanced meanwhile sees that step's motion again). */
     if (result == DRAPE_OK) drape_colliders_end_step(world);
     world->busy = 0;
-    /* The one failure a step has (src/integrators.c), recorded now that the step is over. */
+    /* The one failure a step has (src/step.c), recorded now that the step is over. */
     if (result == DRAPE_ERROR_UNSTABLE) record_message(world, caller, failure);
     return result;
 }

@@ -41,7 +41,7 @@
  * multiply, divide, square root and negation counted once; comparisons, selects and
  * multiplications by a literal 1 not), counted by hand at commit 75a3c26 in src/model.c and
  * src/geometry.h (stress 300 with the energy, gather 69), src/effects.c (gravity 7, damping 7,
- * fluid 16), src/integrators.c (Euler 13) and the guard in src/stability.c (two passes of 26):
+ * fluid 16), src/scheme_explicit.c (Euler 13) and the guard in src/stability.c (two passes of 26):
  * see the README, "Flops per node-step". Recount when the kernels gain or lose operations. */
 #define FLOPS_PER_NODE_STEP 464.0
 /* The same count without the guard's two passes over the state. */
