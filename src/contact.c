@@ -2,6 +2,7 @@
 #include "contact.h"
 
 #include "rotation.h"
+#include "scheme.h"
 #include "vectorize.h"
 #include "world.h"
 
@@ -270,9 +271,9 @@ static drape_real deepest_on_segment(const contact_shape* sh, const drape_real* 
     return f1 < f2 ? f1 : f2;
 }
 
-void drape_contact_start(const surface* s, int32_t i, const contact_shape* sh, drape_real h, int verlet, drape_real start[3])
+void drape_contact_start(const surface* s, int32_t i, const contact_shape* sh, drape_real h, int half_step, drape_real start[3])
 {
-    const drape_real* moved[3] = {verlet ? s->wx : s->vx, verlet ? s->wy : s->vy, verlet ? s->wz : s->vz};
+    const drape_real* moved[3] = {half_step ? s->wx : s->vx, half_step ? s->wy : s->vy, half_step ? s->wz : s->vz};
     const drape_real x[3] = {s->x[i], s->y[i], s->z[i]};
     for (int a = 0; a < 3; ++a) start[a] = x[a] - moved[a][i] * h;
     if (sh->turning) {
@@ -314,7 +315,7 @@ double drape_contact_calm(surface* s, double start_kinetic)
     const double allowance = drape_contact_release_allowance(s), cap = start_kinetic + allowance;
     if (!(kinetic > cap)) return allowance;
     const drape_real scale = (drape_real)sqrt(cap / kinetic);
-    const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET && s->verlet_started;
+    const int verlet = surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY) && s->verlet_started;
     for (int32_t i = 0; i < s->count; ++i) {
         s->vx[i] *= scale;
         s->vy[i] *= scale;
@@ -412,7 +413,7 @@ static void coulomb_filter(surface* s, int32_t i, drape_real x[3], const contact
     s->vx[i] += dv[0];
     s->vy[i] += dv[1];
     s->vz[i] += dv[2];
-    if (s->integrator == DRAPE_INTEGRATOR_VERLET) {
+    if (surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY)) {
         s->wx[i] += dv[0];
         s->wy[i] += dv[1];
         s->wz[i] += dv[2];
@@ -432,7 +433,7 @@ static drape_real release_target(const surface* s, int32_t i, const contact_shap
 }
 
 static double contact_node(surface* s, int32_t i, const contact_shape* sh, const contact_shape* step_start,
-                           drape_real h, drape_real elapsed, int verlet)
+                           drape_real h, drape_real elapsed, int half_step)
 {
     drape_real x[3] = {s->x[i], s->y[i], s->z[i]}, n[3];
     drape_real d = distance_to(sh, x, n);
@@ -442,7 +443,7 @@ static double contact_node(surface* s, int32_t i, const contact_shape* sh, const
     if (!(d < thick) && (sh->shape == DRAPE_COLLIDER_PLANE || !sh->moving)) return 0;
     /* The node's start of the substep, seen from the collider at its end (swept test). */
     drape_real start[3];
-    drape_contact_start(s, i, sh, h, verlet, start);
+    drape_contact_start(s, i, sh, h, half_step, start);
     const drape_real path[3] = {x[0] - start[0], x[1] - start[1], x[2] - start[2]};
     const drape_real path2 = dot(path, path);
     drape_real inside = thick; /* below thickness: the node began the substep inside, and goes out to this */
@@ -513,7 +514,7 @@ double drape_contact_apply(const struct drape_world* world, surface* s, int32_t 
     range_of(s->x, first, last, &lo[0], &hi[0]);
     range_of(s->y, first, last, &lo[1], &hi[1]);
     range_of(s->z, first, last, &lo[2], &hi[2]);
-    const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET;
+    const int half_step = surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY);
     double work = 0;
     for (uint32_t j = 0; j < store->capacity; ++j) {
         const collider* c = &store->slots[j];
@@ -529,7 +530,7 @@ double drape_contact_apply(const struct drape_world* world, surface* s, int32_t 
          * takes no node past where it began. */
         const drape_real elapsed =
             substep->alpha1 > substep->alpha0 ? (drape_real)(substep->alpha1 / (substep->alpha1 - substep->alpha0)) * substep->h : 0;
-        for (int32_t i = first; i < last; ++i) work += contact_node(s, i, &sh, &step_start, substep->h, elapsed, verlet);
+        for (int32_t i = first; i < last; ++i) work += contact_node(s, i, &sh, &step_start, substep->h, elapsed, half_step);
     }
     return work;
 }

@@ -96,8 +96,8 @@ void drape_contact_shape_at(const surface* s, const collider* c, const contact_s
 
 /// Node i's position at the start of a substep of h, seen from the collider at the substep's end
 /// (its motion over the substep taken out), from its end position and the velocity that moved it
-/// (Verlet's half-step velocity when verlet is set).
-void drape_contact_start(const surface* s, int32_t i, const contact_shape* sh, drape_real h, int verlet, drape_real start[3]);
+/// (the half-step velocity when half_step is set: SCHEME_HALF_STEP_VELOCITY).
+void drape_contact_start(const surface* s, int32_t i, const contact_shape* sh, drape_real h, int half_step, drape_real start[3]);
 
 /// The kinetic energy of the whole of s at CONTACT_RELEASE_SPEED: what a release may put in.
 double drape_contact_release_allowance(const surface* s);

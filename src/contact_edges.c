@@ -1,6 +1,7 @@
 /* Contact of grid edges with colliders: see contact_edges.h for the method. */
 #include "contact_edges.h"
 
+#include "scheme.h"
 #include "world.h"
 
 #include <math.h>
@@ -23,15 +24,15 @@ static drape_real smallest_size(const contact_shape* sh)
 }
 
 /* Edge a-b against one shape; returns the work bound it adds. */
-static double contact_edge(surface* s, int32_t a, int32_t b, const contact_shape* sh, drape_real h, int verlet,
+static double contact_edge(surface* s, int32_t a, int32_t b, const contact_shape* sh, drape_real h, int half_step,
                            drape_real size)
 {
     const drape_real xa[3] = {s->x[a], s->y[a], s->z[a]}, xb[3] = {s->x[b], s->y[b], s->z[b]};
     drape_real n[3];
     const drape_real da = drape_contact_distance(sh, xa, n), db = drape_contact_distance(sh, xb, n);
     drape_real sa[3], sb[3];
-    drape_contact_start(s, a, sh, h, verlet, sa);
-    drape_contact_start(s, b, sh, h, verlet, sb);
+    drape_contact_start(s, a, sh, h, half_step, sa);
+    drape_contact_start(s, b, sh, h, half_step, sb);
     const drape_real pa = distance3(xa, sa), pb = distance3(xb, sb);
     const drape_real la = distance3(xa, xb), lb = distance3(sa, sb);
     /* A point of the edge at any stage is within (its length) / 2 of one of its nodes, and each node
@@ -112,7 +113,7 @@ static double contact_edge(surface* s, int32_t a, int32_t b, const contact_shape
     for (int c = 0; c < 3; ++c) {
         vel[c][a] += wa * ma * dv[c];
         vel[c][b] += wb * mb * dv[c];
-        if (verlet) {
+        if (half_step) {
             half[c][a] += wa * ma * dv[c];
             half[c][b] += wb * mb * dv[c];
         }
@@ -127,10 +128,10 @@ static double contact_edge(surface* s, int32_t a, int32_t b, const contact_shape
 }
 
 /* The bounds of rows [l0, l1] at the substep's end, grown by the farthest any of their nodes moved. */
-static void rows_bounds(const surface* s, int32_t l0, int32_t l1, drape_real h, int verlet, drape_real* lo, drape_real* hi)
+static void rows_bounds(const surface* s, int32_t l0, int32_t l1, drape_real h, int half_step, drape_real* lo, drape_real* hi)
 {
     const drape_real* r[3] = {s->x, s->y, s->z};
-    const drape_real* v[3] = {verlet ? s->wx : s->vx, verlet ? s->wy : s->vy, verlet ? s->wz : s->vz};
+    const drape_real* v[3] = {half_step ? s->wx : s->vx, half_step ? s->wy : s->vy, half_step ? s->wz : s->vz};
     drape_real reach = 0;
     for (int c = 0; c < 3; ++c) {
         lo[c] = REAL_MAX;
@@ -297,7 +298,7 @@ double drape_contact_edges_apply(const struct drape_world* world, surface* s, co
 {
     const collider_store* store = &world->colliders;
     if (store->count == 0) return 0;
-    const int verlet = s->integrator == DRAPE_INTEGRATOR_VERLET;
+    const int half_step = surface_scheme_has(s, SCHEME_HALF_STEP_VELOCITY);
     const int32_t m = s->m;
     double work = 0;
     for (uint32_t j = 0; j < store->capacity; ++j) {
@@ -310,13 +311,13 @@ double drape_contact_edges_apply(const struct drape_world* world, surface* s, co
         for (int32_t l = 0; l < s->n; ++l) {
             const int32_t last = l + 1 < s->n ? l + 1 : l;
             drape_real lo[3], hi[3];
-            rows_bounds(s, l, last, substep->h, verlet, lo, hi);
+            rows_bounds(s, l, last, substep->h, half_step, lo, hi);
             if (!drape_contact_box_may_touch(&sh, lo, hi, sh.thickness)) continue;
             for (int32_t k = 0; k < m; ++k) {
                 const int32_t i = k + m * l;
-                if (k + 1 < m) work += contact_edge(s, i, i + 1, &sh, substep->h, verlet, size);
-                if (l + 1 < s->n) work += contact_edge(s, i, i + m, &sh, substep->h, verlet, size);
-                if (k + 1 < m && l + 1 < s->n) work += contact_edge(s, i, i + m + 1, &sh, substep->h, verlet, size);
+                if (k + 1 < m) work += contact_edge(s, i, i + 1, &sh, substep->h, half_step, size);
+                if (l + 1 < s->n) work += contact_edge(s, i, i + m, &sh, substep->h, half_step, size);
+                if (k + 1 < m && l + 1 < s->n) work += contact_edge(s, i, i + m + 1, &sh, substep->h, half_step, size);
             }
         }
     }
