@@ -142,7 +142,8 @@ $(BUILD)/tests/%: tests/%.c $(wildcard tests/*.h) $(LIB32) $(LIBSAMPLES) | cmock
 # The core may call nothing outside this subset of the C library: no allocator, no stdio,
 # no threads. nm lists the undefined symbols of every core object. Every symbol the core defines
 # for other objects starts with drape_: a static link must not take a name from the game (and a
-# checker that reads unprefixed names as library calls would refuse them).
+# checker that reads unprefixed names as library calls would refuse them). AddressSanitizer adds an
+# __odr_asan.<name> indicator beside each global it instruments.
 CORE_ALLOWED := ^(memcpy|memmove|memset|memcmp|sqrtf?|fabsf?|floorf?|ceilf?|fminf?|fmaxf?|sinf?|cosf?|atan2f?|__stack_chk_fail|_GLOBAL_OFFSET_TABLE_|__(a|ub)san_.*|__asan_.*)$$
 check-core-deps: $(CORE_OBJ32)
 	@defined=$$(nm --defined-only $(CORE_OBJ32) | awk 'NF==3{print $$3}' | sort -u); \
@@ -150,7 +151,7 @@ check-core-deps: $(CORE_OBJ32)
 	external=$$(printf '%s\n' $$used | grep -vxF "$$defined"); \
 	bad=$$(printf '%s\n' $$external | grep -Ev '$(CORE_ALLOWED)' | tr '\n' ' '); \
 	if [ -n "$$bad" ]; then echo "check-core-deps: the core calls outside its allowed subset: $$bad"; exit 1; fi; \
-	stray=$$(nm --defined-only $(CORE_OBJ32) | awk 'NF==3 && $$2 ~ /^[TDBR]$$/ {print $$3}' | grep -v '^drape_' | sort -u | tr '\n' ' '); \
+	stray=$$(nm --defined-only $(CORE_OBJ32) | awk 'NF==3 && $$2 ~ /^[TDBR]$$/ {print $$3}' | grep -v '^drape_' | grep -v '^__odr_asan\.drape_' | sort -u | tr '\n' ' '); \
 	if [ -n "$$stray" ]; then echo "check-core-deps: core symbols without the drape_ prefix: $$stray"; exit 1; fi; \
 	echo "check-core-deps: the core references only: $$(printf '%s ' $$external)"
 

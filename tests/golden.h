@@ -1,7 +1,7 @@
 /* Golden digests, the body shared by tests/test_golden.c (float) and tests/test_golden_f64.c
  * (double): each of the seven sample scenes, and the fixture rows of every other integrator
  * (tests/fixtures/scenes/golden: Verlet, semi-implicit, implicit at its default and with the game
- * preset, and Euler, each with a moving and turning pin, tethers, a moving fluid, a moving sphere
+ * preset, and Euler, each with a moving pin, tethers, a moving fluid, a moving sphere
  * and a custom effect, one also with self-collision), is loaded through the public scene loader,
  * stepped a fixed number of iterations and the bytes of its final positions and velocities (the drape_real
  * arrays of drape_surface_get_positions and _get_velocities, x, y, z per node in node order) are
