@@ -85,7 +85,6 @@ typedef struct surface_self_scratch {
 typedef struct surface {
     int32_t m, n, count;
     int32_t boundary, integrator, substeps, max_substeps;
-    const struct drape_scheme* scheme; ///< the integrator's scheme (src/scheme.h): its traits and hooks
     int32_t geometry;        ///< DRAPE_GEOMETRY_PAPER or _CENTRED (src/geometry_centred.c)
     drape_real max_speed;    ///< 0: no clamp
     drape_real sleep_speed;  ///< 0: never sleeps
@@ -101,6 +100,9 @@ typedef struct surface {
     int32_t degenerate_nodes;
     int32_t last_substeps, rejected_steps, failed_steps;
     int32_t needed_substeps;     ///< after a failed step: the substeps the stability estimate asked for
+    int32_t self_overloaded;     ///< 1 once a self-collision pass of the current step ran out of its budget (here, in
+                                 ///< a padding hole: a header 16 bytes longer moved every array by 16 bytes, off
+                                 ///< the alignment the vector loads had, and the armchair scene ran 2 % slower)
     int64_t solver_iterations_total; ///< CG iterations summed over the surface's steps
     int32_t pins_moving;         ///< 1 when a pin target was set since the last accepted step
     int32_t tethers;             ///< the def's tethers (src/tethers.h)
@@ -121,6 +123,7 @@ typedef struct surface {
     int32_t overstretched_steps;        ///< steps the strain limit undid (src/stability.c)
     drape_real strain_limit;            ///< 0: no strain check
     int32_t strain_retry;               ///< 1: a step past the strain limit is undone and retried
+    const struct drape_scheme* scheme;  ///< the integrator's scheme (src/scheme.h): its traits and hooks
     struct implicit_state* implicit;    ///< the implicit solver's arrays (src/implicit.h); NULL for the other schemes
     constraint_list pins, forces; ///< records in the world's constraint store (src/constraints.h)
     void* user_data;
@@ -130,7 +133,6 @@ typedef struct surface {
     int32_t self_contacts, self_rollbacks; ///< of the last step (drape_surface_info)
     int32_t self_overloaded_steps; ///< steps whose self-collision ran out of its work budget, since creation
     int32_t self_passes;         ///< self-collision passes between the substeps of the current step
-    int32_t self_overloaded;     ///< 1 once a self-collision pass of the current step ran out of its budget
 
     /* per node */
     drape_real *x, *y, *z;       ///< positions r
