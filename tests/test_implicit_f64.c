@@ -246,31 +246,31 @@ static void converged_steps_are_first_order(void** state)
  * 2.3 and 2.7 on this sheet (7.5e-3, 3.3e-3, 1.2e-3), against backward Euler's 2.0 and 2.0 at 4.5
  * to 7 times the error; the test holds what is measured (better than first order, and far below
  * backward Euler's error) until the shortfall is understood (docs/implicit.md, "Time schemes"). */
-static void bdf2_steps_are_second_order(void** state)
+/* The rms error of the implicit scheme's runs at 6, 12 and 24 steps against reference. */
+static void implicit_errors(int32_t scheme, const drape_real* reference, double errors[3], int print)
 {
-    (void)state;
-    drape_real reference[300], r[300];
-    run_sheet(DRAPE_INTEGRATOR_EULER, 0.24 / 24000, 24000, reference);
-    scheme_under_test = DRAPE_IMPLICIT_BDF2;
-    double errors[3];
+    drape_real r[300];
+    scheme_under_test = scheme;
     for (int level = 0; level < 3; ++level) {
         const int steps = 6 << level;
         run_sheet(DRAPE_INTEGRATOR_IMPLICIT, 0.24 / steps, steps, r);
         double e2 = 0;
         for (int i = 0; i < 300; ++i) e2 += (double)(r[i] - reference[i]) * (double)(r[i] - reference[i]);
         errors[level] = sqrt(e2 / 100);
-        print_message("BDF2 dt = %.4f: rms error %.3e\n", 0.24 / steps, errors[level]);
+        if (print) print_message("BDF2 dt = %.4f: rms error %.3e\n", 0.24 / steps, errors[level]);
     }
     scheme_under_test = DRAPE_IMPLICIT_BACKWARD_EULER;
-    double euler[3];
-    for (int level = 0; level < 3; ++level) {
-        const int steps = 6 << level;
-        run_sheet(DRAPE_INTEGRATOR_IMPLICIT, 0.24 / steps, steps, r);
-        double e2 = 0;
-        for (int i = 0; i < 300; ++i) e2 += (double)(r[i] - reference[i]) * (double)(r[i] - reference[i]);
-        euler[level] = sqrt(e2 / 100);
-        assert_true(errors[level] < euler[level] / 4);
-    }
+}
+
+static void bdf2_steps_are_second_order(void** state)
+{
+    (void)state;
+    drape_real reference[300];
+    run_sheet(DRAPE_INTEGRATOR_EULER, 0.24 / 24000, 24000, reference);
+    double errors[3], euler[3];
+    implicit_errors(DRAPE_IMPLICIT_BDF2, reference, errors, 1);
+    implicit_errors(DRAPE_IMPLICIT_BACKWARD_EULER, reference, euler, 0);
+    for (int level = 0; level < 3; ++level) assert_true(errors[level] < euler[level] / 4);
     for (int level = 1; level < 3; ++level) {
         const double ratio = errors[level - 1] / errors[level];
         assert_true(ratio > 2.15 && ratio < 5.5);
